@@ -1,0 +1,10 @@
+"""pneumatic_gym: a servopneumatic actuator simulator and Gymnasium benchmark.
+
+Public API: :class:`ActuatorParams`, :func:`simulate`, :func:`paper_scenarios`.
+"""
+from .params import PARAMETER_TABLE, ActuatorParams
+from .scenarios import paper_scenarios
+from .simulate import DEFAULT_DT_S, Trajectory, simulate
+
+__all__ = ["ActuatorParams", "PARAMETER_TABLE", "simulate", "Trajectory", "paper_scenarios", "DEFAULT_DT_S"]
+__version__ = "0.1.0"

@@ -1,0 +1,225 @@
+"""Physical parameters of the actuator, in SI, with validation and the ``paper`` preset.
+
+Every field carries its unit, its valid range and a one-line meaning in ``PARAMETER_TABLE``
+(a test ties the README's table to it). :meth:`ActuatorParams.paper` loads the calibrated
+preset from ``data/paper_preset.json``, where every value records whether it is *sourced*
+(datasheet, paper or physics), *derived* (follows from the paper's results) or
+*calibrated* (fitted by ``experiments/calibrate.py`` inside the ranges of MODEL_NOTES).
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass, fields
+from importlib import resources
+from typing import Any, Mapping
+
+import numpy as np
+
+from . import layout as L
+
+_INF = math.inf
+
+
+@dataclass(frozen=True)
+class _Spec:
+    unit: str
+    lo: float
+    hi: float
+    lo_open: bool  # True: value must be > lo; False: >= lo
+    meaning: str
+
+
+def _f(default: float, unit: str, lo: float, hi: float, meaning: str, lo_open: bool = False):
+    return dataclasses.field(
+        default=default, metadata={"spec": _Spec(unit, lo, hi, lo_open, meaning)}
+    )
+
+
+@dataclass(frozen=True)
+class ActuatorParams:
+    """All physical parameters of cylinder, valves, pipes and load (SI units).
+
+    Immutable: use :meth:`replace` for changes. Defaults are the ``paper`` preset's
+    sourced values and plausible mid-range guesses; use :meth:`paper` for the calibrated set.
+    """
+
+    # gas and surroundings
+    gas_constant_j_per_kg_k: float = _f(287.05, "J/(kg K)", 0.0, _INF, "specific gas constant R of air", True)
+    heat_capacity_ratio: float = _f(1.4, "-", 1.0, 2.0, "ratio of specific heats gamma", True)
+    air_viscosity_pa_s: float = _f(1.81e-5, "Pa s", 0.0, 1e-3, "dynamic viscosity of air mu", True)
+    ambient_pressure_pa: float = _f(101325.0, "Pa", 0.0, 1e6, "ambient (exhaust) pressure p_atm", True)
+    ambient_temperature_k: float = _f(293.15, "K", 150.0, 500.0, "ambient and wall temperature T_a")
+    supply_pressure_pa: float = _f(701325.0, "Pa", 0.0, 5e6, "absolute supply pressure p_sup", True)
+    supply_temperature_k: float = _f(293.15, "K", 150.0, 500.0, "supply air temperature T_sup")
+    # cylinder
+    bore_diameter_m: float = _f(0.010, "m", 0.0, 1.0, "piston (bore) diameter D", True)
+    rod_diameter_m: float = _f(0.004, "m", 0.0, 1.0, "rod diameter d (< D)", True)
+    stroke_m: float = _f(0.15, "m", 0.0, 10.0, "stroke L_r; x runs from -L_r/2 to +L_r/2", True)
+    dead_volume_1_m3: float = _f(1e-6, "m^3", 0.0, 1e-2, "dead volume of chamber 1 at x = -L_r/2", True)
+    dead_volume_2_m3: float = _f(1e-6, "m^3", 0.0, 1e-2, "dead volume of chamber 2 at x = +L_r/2", True)
+    piston_mass_kg: float = _f(0.1, "kg", 0.0, 1e3, "moving mass of piston and rod M_p", True)
+    load_mass_kg: float = _f(0.0, "kg", 0.0, 1e4, "load mass M_l")
+    inclination_rad: float = _f(0.0, "rad", -math.pi / 2, math.pi / 2, "inclination phi; +pi/2 = rod up, gravity opposes +x")
+    gravity_m_per_s2: float = _f(9.80665, "m/s^2", 0.0, 100.0, "gravitational acceleration g")
+    heat_transfer_diameter_m: float = _f(0.010, "m", 0.0, 1.0, "diameter d_a of the heat-exchanging wall")
+    heat_transfer_coeff_w_per_m2_k: float = _f(30.0, "W/(m^2 K)", 0.0, 1e4, "lambda_0 at (p_atm, T_sup); 0 = adiabatic")
+    # LuGre friction
+    bristle_stiffness_n_per_m: float = _f(3e5, "N/m", 0.0, 1e9, "LuGre sigma_0", True)
+    bristle_damping_n_s_per_m: float = _f(100.0, "N s/m", 0.0, 1e6, "LuGre sigma_1")
+    viscous_friction_n_s_per_m: float = _f(5.0, "N s/m", 0.0, 1e6, "LuGre sigma_2")
+    coulomb_friction_n: float = _f(1.0, "N", 0.0, 1e5, "Coulomb friction F_c", True)
+    static_friction_n: float = _f(1.3, "N", 0.0, 1e5, "static (breakaway) friction F_s >= F_c", True)
+    stribeck_velocity_m_per_s: float = _f(0.01, "m/s", 0.0, 10.0, "Stribeck velocity v_s", True)
+    # leakage
+    leak_discharge_coeff: float = _f(1.0, "-", 0.0, 1.0, "discharge coefficient c_dl of both seals")
+    piston_seal_leak_area_m2: float = _f(1e-8, "m^2", 0.0, 1e-4, "piston-seal leak area A_l (chamber 1 <-> 2); 0 = none")
+    rod_seal_leak_area_m2: float = _f(2e-9, "m^2", 0.0, 1e-4, "rod-seal leak area (chamber 2 <-> ambient); 0 = none")
+    # valves (one proportional 3-way valve per chamber)
+    port_radius_m: float = _f(0.8e-3, "m", 0.0, 0.1, "valve port radius R_h", True)
+    spool_half_width_m: float = _f(0.9e-3, "m", 0.0, 0.1, "spool land half-width p_w (>= R_h: overlap)", True)
+    port_count: float = _f(14.0, "-", 0.0, 1000.0, "number of radial ports per metering edge", True)
+    inlet_discharge_coeff: float = _f(0.05, "-", 0.0, 1.0, "discharge coefficient c_d, supply -> chamber")
+    exhaust_discharge_coeff: float = _f(0.05, "-", 0.0, 1.0, "discharge coefficient c_d, chamber -> exhaust")
+    spool_mass_kg: float = _f(0.01, "kg", 0.0, 10.0, "spool mass M_s", True)
+    spool_damping_n_s_per_m: float = _f(8.0, "N s/m", 0.0, 1e6, "spool viscous damping c_s")
+    spool_spring_n_per_m: float = _f(4e3, "N/m", 0.0, 1e8, "stiffness k_s of each of the two centring springs", True)
+    solenoid_gain_n_per_a: float = _f(27.2, "N/A", 0.0, 1e5, "solenoid force constant K_sol")
+    spool_travel_m: float = _f(2.0e-3, "m", 0.0, 0.1, "mechanical spool travel limit |x_s| <=", True)
+    # pipes (R&H resistive-pipe model)
+    tube_length_m: float = _f(0.5, "m", 0.0, 20.0, "valve-to-chamber tube length L_t; 0 = no pipe")
+    tube_diameter_m: float = _f(4e-3, "m", 0.0, 0.1, "tube inner diameter D_t", True)
+    tube_roughness_m: float = _f(1.5e-6, "m", 0.0, 1e-3, "tube wall roughness e_r")
+    tube_volume_in_chamber: float = _f(0.0, "-", 0.0, 1.0, "1: add the tube's volume to each dead volume; 0: pipe carries no volume (R&H)")
+    # numerics of the orifice model
+    laminar_pressure_ratio: float = _f(0.999, "-", 0.9, 1.0, "p_d/p_u above which orifice flow is linear in dp (ISO 6358 style)")
+    # compliant environment for force control (0 stiffness = none)
+    contact_position_m: float = _f(0.0, "m", -10.0, 10.0, "rod position where the environment is touched")
+    contact_stiffness_n_per_m: float = _f(0.0, "N/m", 0.0, 1e8, "environment stiffness; 0 = no environment")
+    contact_damping_n_s_per_m: float = _f(0.0, "N s/m", 0.0, 1e6, "environment damping")
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            spec: _Spec = f.metadata["spec"]
+            val = getattr(self, f.name)
+            if isinstance(val, bool) or not isinstance(val, (int, float, np.floating, np.integer)):
+                raise TypeError(f"{f.name} must be a real number, got {type(val).__name__}")
+            val = float(val)
+            object.__setattr__(self, f.name, val)  # ints -> float so numba compiles one version
+            below = val <= spec.lo if spec.lo_open else val < spec.lo
+            if not math.isfinite(val) or below or val > spec.hi:
+                lo_br = "(" if spec.lo_open else "["
+                raise ValueError(
+                    f"{f.name} = {val!r} is out of range: valid {lo_br}{spec.lo:g}, {spec.hi:g}] {spec.unit}"
+                )
+        if self.rod_diameter_m >= self.bore_diameter_m:
+            raise ValueError(
+                f"rod_diameter_m = {self.rod_diameter_m:g} must be < bore_diameter_m = {self.bore_diameter_m:g}"
+            )
+        if self.static_friction_n < self.coulomb_friction_n:
+            raise ValueError(
+                f"static_friction_n = {self.static_friction_n:g} must be >= coulomb_friction_n = {self.coulomb_friction_n:g}"
+            )
+        if self.spool_half_width_m < self.port_radius_m:
+            raise ValueError(
+                f"spool_half_width_m = {self.spool_half_width_m:g} must be >= port_radius_m = {self.port_radius_m:g} "
+                "(an underlapped valve is not modelled)"
+            )
+        if self.supply_pressure_pa <= self.ambient_pressure_pa:
+            raise ValueError(
+                f"supply_pressure_pa = {self.supply_pressure_pa:g} must be > ambient_pressure_pa = {self.ambient_pressure_pa:g}"
+            )
+        if self.tube_volume_in_chamber not in (0.0, 1.0):
+            raise ValueError(f"tube_volume_in_chamber = {self.tube_volume_in_chamber:g} must be 0 or 1")
+
+    # ------------------------------------------------------------------ API
+    @classmethod
+    def paper(cls) -> "ActuatorParams":
+        """The calibrated preset reproducing the paper's simulations (see ``provenance()``)."""
+        return cls.from_dict({k: v["value"] for k, v in load_preset("paper").items()})
+
+    @staticmethod
+    def provenance(preset: str = "paper") -> dict[str, dict[str, Any]]:
+        """``{field: {"value", "source", "note"}}`` of a preset; source is sourced/derived/calibrated/assumed."""
+        return load_preset(preset)
+
+    def replace(self, **changes: float) -> "ActuatorParams":
+        """A copy with ``changes`` applied (validated); unknown names raise ``TypeError``."""
+        unknown = set(changes) - set(self.field_names())
+        if unknown:
+            raise TypeError(f"unknown ActuatorParams field(s): {sorted(unknown)}")
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, float]:
+        """Flat ``{field: float}`` in SI units."""
+        return {f.name: float(getattr(self, f.name)) for f in fields(self)}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, float]) -> "ActuatorParams":
+        """Inverse of :meth:`to_dict`; missing fields take the defaults, unknown ones raise."""
+        unknown = set(d) - set(cls.field_names())
+        if unknown:
+            raise TypeError(f"unknown ActuatorParams field(s): {sorted(unknown)}")
+        return cls(**{k: float(v) for k, v in d.items()})
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        return tuple(f.name for f in fields(cls))
+
+    def pack(self) -> np.ndarray:
+        """float64[NP] in the order of :mod:`pneumatic_gym.layout` (``K_*`` indices)."""
+        return np.array([getattr(self, n) for n in self.field_names()], dtype=np.float64)
+
+    # derived quantities, SI -------------------------------------------------
+    @property
+    def area_cap_m2(self) -> float:
+        """A_1 = pi D^2 / 4."""
+        return math.pi * self.bore_diameter_m**2 / 4
+
+    @property
+    def area_rod_m2(self) -> float:
+        """A_r = pi d^2 / 4."""
+        return math.pi * self.rod_diameter_m**2 / 4
+
+    @property
+    def area_annulus_m2(self) -> float:
+        """A_2 = A_1 - A_r."""
+        return self.area_cap_m2 - self.area_rod_m2
+
+    @property
+    def moving_mass_kg(self) -> float:
+        """M = M_p + M_l."""
+        return self.piston_mass_kg + self.load_mass_kg
+
+    @property
+    def pipe_delay_s(self) -> float:
+        """Transport delay L_t / c with c = sqrt(gamma R T_sup)."""
+        c = math.sqrt(self.heat_capacity_ratio * self.gas_constant_j_per_kg_k * self.supply_temperature_k)
+        return self.tube_length_m / c
+
+
+PARAMETER_TABLE: dict[str, _Spec] = {f.name: f.metadata["spec"] for f in fields(ActuatorParams)}
+"""``{field: spec}`` with unit, valid range and meaning of every parameter."""
+
+assert len(PARAMETER_TABLE) == L.NP, "layout.NP out of step with ActuatorParams"
+
+_SOURCES = ("sourced", "derived", "calibrated", "assumed")
+
+
+def load_preset(name: str) -> dict[str, dict[str, Any]]:
+    """Read ``data/<name>_preset.json`` and check it covers every field with a known source."""
+    text = resources.files("pneumatic_gym").joinpath(f"data/{name}_preset.json").read_text()
+    raw = json.loads(text)["parameters"]
+    missing = set(ActuatorParams.field_names()) - set(raw)
+    if missing:
+        raise ValueError(f"preset {name!r} lacks fields {sorted(missing)}")
+    for k, v in raw.items():
+        if v.get("source") not in _SOURCES:
+            raise ValueError(f"preset {name!r}: field {k} has source {v.get('source')!r}, expected one of {_SOURCES}")
+    return raw
+
+
+def pack_batch(params: "list[ActuatorParams] | tuple[ActuatorParams, ...]") -> np.ndarray:
+    """float64[N, NP] for the batched kernels."""
+    return np.stack([p.pack() for p in params])

@@ -1,0 +1,27 @@
+"""LuGre friction (Canudas de Wit et al. 1995; seed eqs. ff1-ff2).
+
+Erratum (MODEL_NOTES): the Stribeck curve is g(v) = F_c + (F_s - F_c) exp(-(v/v_s)^2);
+the seed's exp(-(v/v_s)) diverges for v < 0.
+"""
+from __future__ import annotations
+
+import math
+
+from .._jit import njit
+
+
+@njit
+def stribeck(v: float, f_c: float, f_s: float, v_s: float) -> float:
+    """g(v) [N] for velocity v [m/s]."""
+    q = v / v_s
+    return f_c + (f_s - f_c) * math.exp(-q * q)
+
+
+@njit
+def lugre(v: float, z: float, sigma0: float, sigma1: float, sigma2: float,
+          f_c: float, f_s: float, v_s: float) -> tuple:
+    """(F_f [N], dz/dt [m/s], stiffness rate sigma0 |v| / g [1/s]) at velocity v, bristle z [m]."""
+    g = stribeck(v, f_c, f_s, v_s)
+    rate = sigma0 * abs(v) / g
+    zdot = v - rate * z
+    return sigma0 * z + sigma1 * zdot + sigma2 * v, zdot, rate

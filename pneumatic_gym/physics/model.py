@@ -1,0 +1,203 @@
+"""The assembled right-hand side of the actuator + valve + pipe model.
+
+State, parameter and diagnostic layouts: :mod:`pneumatic_gym.layout`. The right-hand
+side also returns a diagonal Jacobian estimate (the stiff self-couplings: bristle
+relaxation, orifice conductances, inflow mixing, spool and viscous damping) used by the
+W-method integrator; any estimate keeps that method second-order, so only its stability
+role matters.
+"""
+from __future__ import annotations
+
+import math
+
+from .. import layout as L
+from .._jit import njit
+from .chamber import chamber_rates, heat_flow, volumes
+from .friction import lugre
+from .orifice import orifice_flow
+from .pipe import attenuation
+from .rod import acceleration, contact_force
+from .valve import port_area, spool_acceleration
+
+
+@njit
+def _accumulate(m: float, t_up: float, h_in: float, m_in: float, m_out: float) -> tuple:
+    """Add a signed flow m (+ into the chamber, upstream temperature t_up) to the sums."""
+    if m > 0.0:
+        return h_in + t_up * m, m_in + m, m_out
+    return h_in, m_in, m_out - m
+
+
+@njit
+def rhs(y, prm, gc, i1, i2, f_ext, delayed, use_delayed, dy, jac, aux):
+    """Time derivative dy of the state y; writes dy[NY], jac[NY] (diagonal estimate), aux.
+
+    y: float64[NY] state; prm: float64[NP] packed ActuatorParams; gc: flow constants of
+    :func:`physics.orifice.gas_constants`; i1, i2: solenoid
+    currents [A]; f_ext: external force [N] (opposes +x); delayed: float64[NHIST] valve
+    port flows [kg/s] at t - L_t/c; use_delayed: False when the delayed time is not in the
+    history yet (delay shorter than the stage offset): the current flows are used.
+    aux: float64[ND + NHIST] diagnostics, then the current port flows for the history.
+    """
+    gas_r = prm[L.K_R]
+    gamma = prm[L.K_GAMMA]
+    p_atm = prm[L.K_PATM]
+    t_atm = prm[L.K_TATM]
+    p_sup = prm[L.K_PSUP]
+    t_sup = prm[L.K_TSUP]
+    x = y[L.X]
+    v = y[L.V]
+    p1 = max(y[L.P1], 1.0)
+    p2 = max(y[L.P2], 1.0)
+    t1 = max(y[L.T1], 1.0)
+    t2 = max(y[L.T2], 1.0)
+
+    # geometry
+    a1 = 0.25 * math.pi * prm[L.K_BORE] ** 2
+    a_r = 0.25 * math.pi * prm[L.K_ROD] ** 2
+    a2 = a1 - a_r
+    mass = prm[L.K_MP] + prm[L.K_ML]
+    stroke = prm[L.K_STROKE]
+    half = 0.5 * stroke
+    length = prm[L.K_LT]
+    v_tube = prm[L.K_TUBEVOL] * 0.25 * math.pi * prm[L.K_DT] ** 2 * length
+    vol1, vol2, vdot1, vdot2 = volumes(x, v, a1, a2, stroke, prm[L.K_V01] + v_tube, prm[L.K_V02] + v_tube)
+
+    # valves: port flows at the valve, computed from the chamber pressure
+    r_h = prm[L.K_RH]
+    p_w = prm[L.K_PW]
+    n_p = prm[L.K_NPORT]
+    cd_in = prm[L.K_CDIN]
+    cd_ex = prm[L.K_CDEX]
+    xs1 = y[L.XS1]
+    xs2 = y[L.XS2]
+    a_sup1 = cd_in * port_area(xs1, r_h, p_w, n_p) if xs1 > 0.0 else 0.0
+    a_exh1 = cd_ex * port_area(xs1, r_h, p_w, n_p) if xs1 < 0.0 else 0.0
+    a_sup2 = cd_in * port_area(xs2, r_h, p_w, n_p) if xs2 > 0.0 else 0.0
+    a_exh2 = cd_ex * port_area(xs2, r_h, p_w, n_p) if xs2 < 0.0 else 0.0
+    sup1, _, dsup1 = orifice_flow(a_sup1, p_sup, t_sup, p1, t1, gas_r, gamma, gc)
+    exh1, _, dexh1 = orifice_flow(a_exh1, p_atm, t_atm, p1, t1, gas_r, gamma, gc)
+    sup2, _, dsup2 = orifice_flow(a_sup2, p_sup, t_sup, p2, t2, gas_r, gamma, gc)
+    exh2, _, dexh2 = orifice_flow(a_exh2, p_atm, t_atm, p2, t2, gas_r, gamma, gc)
+
+    # pipes: the chamber receives the delayed, attenuated valve flow
+    if length > 0.0 and use_delayed:
+        c_sup1, c_exh1 = delayed[L.H_SUP1], delayed[L.H_EXH1]
+        c_sup2, c_exh2 = delayed[L.H_SUP2], delayed[L.H_EXH2]
+        g1 = 0.0  # the delayed flow does not depend on today's chamber pressure
+        g2 = 0.0
+    else:
+        c_sup1, c_exh1, c_sup2, c_exh2 = sup1, exh1, sup2, exh2
+        g1 = dsup1 + dexh1
+        g2 = dsup2 + dexh2
+    mu = prm[L.K_MU]
+    d_t = prm[L.K_DT]
+    e_r = prm[L.K_ER]
+    att1 = attenuation(c_sup1 + c_exh1, p1, t1, length, d_t, e_r, mu, gas_r, gamma)
+    att2 = attenuation(c_sup2 + c_exh2, p2, t2, length, d_t, e_r, mu, gas_r, gamma)
+    c_sup1 *= att1
+    c_exh1 *= att1
+    c_sup2 *= att2
+    c_exh2 *= att2
+
+    # seal leakage: piston seal 1 -> 2, rod seal 2 -> ambient
+    cdl = prm[L.K_CDL]
+    l12, dl12_dp1, dl12_dp2 = orifice_flow(cdl * prm[L.K_AL12], p1, t1, p2, t2, gas_r, gamma, gc)
+    l2a, dl2a_dp2, _ = orifice_flow(cdl * prm[L.K_AL2A], p2, t2, p_atm, t_atm, gas_r, gamma, gc)
+
+    # energy and mass balance of each chamber (upstream enthalpy of each inflow)
+    h1, mi1, mo1 = _accumulate(c_sup1, t_sup, 0.0, 0.0, 0.0)
+    h1, mi1, mo1 = _accumulate(c_exh1, t_atm, h1, mi1, mo1)
+    h1, mi1, mo1 = _accumulate(-l12, t2, h1, mi1, mo1)
+    h2, mi2, mo2 = _accumulate(c_sup2, t_sup, 0.0, 0.0, 0.0)
+    h2, mi2, mo2 = _accumulate(c_exh2, t_atm, h2, mi2, mo2)
+    h2, mi2, mo2 = _accumulate(l12, t1, h2, mi2, mo2)
+    h2, mi2, mo2 = _accumulate(-l2a, t_atm, h2, mi2, mo2)
+    d_a = prm[L.K_DA]
+    lam0 = prm[L.K_LAMBDA0]
+    xc = min(max(x, -half), half)
+    aq1 = math.pi * d_a * (half + xc)
+    aq2 = math.pi * d_a * (half - xc)
+    q1 = heat_flow(p1, t1, aq1, lam0, p_atm, t_sup, t_atm)
+    q2 = heat_flow(p2, t2, aq2, lam0, p_atm, t_sup, t_atm)
+    pdot1, tdot1 = chamber_rates(p1, t1, vol1, vdot1, q1, h1, mi1, mo1, gas_r, gamma)
+    pdot2, tdot2 = chamber_rates(p2, t2, vol2, vdot2, q2, h2, mi2, mo2, gas_r, gamma)
+
+    # friction and force balance
+    sigma0 = prm[L.K_SIGMA0]
+    sigma1 = prm[L.K_SIGMA1]
+    sigma2 = prm[L.K_SIGMA2]
+    f_f, zdot, z_rate = lugre(v, y[L.Z], sigma0, sigma1, sigma2, prm[L.K_FC], prm[L.K_FS], prm[L.K_VS])
+    f_c = contact_force(x, v, prm[L.K_XC], prm[L.K_KC], prm[L.K_CC])
+    f_p = p1 * a1 - p2 * a2 - p_atm * a_r
+    f_g = mass * prm[L.K_G] * math.sin(prm[L.K_PHI])
+    f_net = f_p - f_f - f_ext - f_g - f_c
+    acc = acceleration(x, v, f_net, mass, -half, half)
+    held = acc == 0.0 and v == 0.0 and (x <= -half or x >= half)
+    if held:
+        zdot = 0.0  # rod held by the stop: no relative motion, bristles frozen
+
+    # spools with travel limits (the integrator projects position and velocity)
+    m_s = prm[L.K_MS]
+    c_s = prm[L.K_CS]
+    k_s = prm[L.K_KS]
+    k_sol = prm[L.K_KSOL]
+    xs_max = prm[L.K_XSMAX]
+    as1 = spool_acceleration(xs1, y[L.VS1], i1, m_s, c_s, k_s, k_sol)
+    as2 = spool_acceleration(xs2, y[L.VS2], i2, m_s, c_s, k_s, k_sol)
+    if (xs1 >= xs_max and as1 > 0.0) or (xs1 <= -xs_max and as1 < 0.0):
+        as1 = 0.0
+    if (xs2 >= xs_max and as2 > 0.0) or (xs2 <= -xs_max and as2 < 0.0):
+        as2 = 0.0
+
+    dy[L.X] = 0.0 if held else v
+    dy[L.V] = acc
+    dy[L.Z] = zdot
+    dy[L.P1] = pdot1
+    dy[L.P2] = pdot2
+    dy[L.T1] = tdot1
+    dy[L.T2] = tdot2
+    dy[L.XS1] = y[L.VS1]
+    dy[L.VS1] = as1
+    dy[L.XS2] = y[L.VS2]
+    dy[L.VS2] = as2
+    dy[L.M1] = c_sup1 + c_exh1 - l12
+    dy[L.M2] = c_sup2 + c_exh2 + l12 - l2a
+    dy[L.MAIR] = sup1 + sup2
+
+    # diagonal Jacobian estimate (<= 0): stiff self-couplings only
+    k1p = gamma * gas_r / vol1
+    k2p = gamma * gas_r / vol2
+    jp1 = k1p * (t1 * (g1 - dl12_dp1)) - max(gamma * vdot1 / vol1, 0.0)
+    jp2 = k2p * (t2 * (g2 + dl12_dp2 - dl2a_dp2)) - max(gamma * vdot2 / vol2, 0.0)
+    m1 = p1 * vol1 / (gas_r * t1)
+    m2 = p2 * vol2 / (gas_r * t2)
+    jac[L.X] = 0.0
+    jac[L.V] = -(sigma1 + sigma2 + prm[L.K_CC]) / mass
+    jac[L.Z] = -z_rate
+    jac[L.P1] = min(jp1, 0.0)
+    jac[L.P2] = min(jp2, 0.0)
+    jac[L.T1] = -(mi1 + 2.0 * (gamma - 1.0) * mo1) / m1
+    jac[L.T2] = -(mi2 + 2.0 * (gamma - 1.0) * mo2) / m2
+    jac[L.XS1] = 0.0
+    jac[L.VS1] = -c_s / m_s
+    jac[L.XS2] = 0.0
+    jac[L.VS2] = -c_s / m_s
+    jac[L.M1] = 0.0
+    jac[L.M2] = 0.0
+    jac[L.MAIR] = 0.0
+
+    aux[L.D_FRICTION] = f_f
+    aux[L.D_VALVE1] = sup1 + exh1
+    aux[L.D_VALVE2] = sup2 + exh2
+    aux[L.D_CHAMBER1] = c_sup1 + c_exh1
+    aux[L.D_CHAMBER2] = c_sup2 + c_exh2
+    aux[L.D_LEAK12] = l12
+    aux[L.D_LEAK2A] = l2a
+    aux[L.D_CONTACT] = f_c
+    aux[L.D_ACCEL] = acc
+    aux[L.D_SUPPLY] = sup1 + sup2
+    aux[L.ND + L.H_SUP1] = sup1
+    aux[L.ND + L.H_EXH1] = exh1
+    aux[L.ND + L.H_SUP2] = sup2
+    aux[L.ND + L.H_EXH2] = exh2

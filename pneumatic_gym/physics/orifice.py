@@ -1,0 +1,79 @@
+"""Compressible flow through an orifice modelled as a convergent nozzle (seed eq. flow_rate1).
+
+Corrections to the seed (MODEL_NOTES section 1): the flow is *choked* when
+p_d/p_u <= b_cr = (2/(gamma+1))^(gamma/(gamma-1)) and subsonic above, so the two branches
+meet continuously at b_cr. Near equal pressures the subsonic branch has an infinite
+slope; above ``b_lam`` (ISO 6358 style) the flow is made linear in (p_u - p_d), joined
+continuously, so the Jacobian stays finite and fixed-step integration does not chatter.
+"""
+from __future__ import annotations
+
+import math
+
+from .._jit import njit
+
+
+@njit
+def critical_ratio(gamma: float) -> float:
+    """b_cr = (2/(gamma+1))^(gamma/(gamma-1)), 0.5283 for air."""
+    return (2.0 / (gamma + 1.0)) ** (gamma / (gamma - 1.0))
+
+
+@njit
+def gas_constants(gamma: float, b_lam: float) -> tuple:
+    """Constants of the flow function, computed once per integrator call (pow is costly).
+
+    Returns (b_cr, phi_choked, 1/gamma, 2/(gamma-1), b_lam, slope of the linear region).
+    """
+    b_cr = critical_ratio(gamma)
+    phi_c = (2.0 / (gamma + 1.0)) ** ((gamma + 1.0) / (2.0 * (gamma - 1.0)))
+    inv_g = 1.0 / gamma
+    k = 2.0 / (gamma - 1.0)
+    q = b_lam ** inv_g
+    phi_l = math.sqrt(k * q * (q - b_lam))
+    return b_cr, phi_c, inv_g, k, b_lam, phi_l / (1.0 - b_lam)
+
+
+@njit
+def flow_function(r: float, gc: tuple) -> tuple:
+    """Dimensionless flow phi(r) and d phi/d r for pressure ratio r = p_d/p_u in [0, 1].
+
+    m_dot = c_d A p_u sqrt(gamma / (R T_u)) phi(r); gc from :func:`gas_constants`. With
+    q = r^(1/gamma): r^(2/gamma) - r^((gamma+1)/gamma) = q (q - r), one pow per call.
+    """
+    b_cr, phi_c, inv_g, k, b_lam, slope = gc
+    if r <= b_cr:
+        return phi_c, 0.0
+    if r < b_lam:
+        q = r ** inv_g
+        phi = math.sqrt(k * q * (q - r))
+        # d/dr [q^2 - r q] = (2/gamma) q^2 / r - q - q / gamma
+        dphi = k * ((2.0 * inv_g) * q * q / r - q - inv_g * q) / (2.0 * phi)
+        return phi, dphi
+    return slope * (1.0 - r), -slope
+
+
+@njit
+def orifice_flow(cd_area: float, pa: float, ta: float, pb: float, tb: float,
+                 gas_r: float, gamma: float, gc: tuple) -> tuple:
+    """Mass flow from side a to side b [kg/s] and its partial derivatives.
+
+    cd_area: effective area c_d A [m^2]; pa, pb [Pa]; ta, tb [K] (the upstream one is used);
+    gc from :func:`gas_constants`.
+    Returns (m_dot, d m_dot / d pa, d m_dot / d pb); m_dot < 0 when b is upstream.
+    """
+    if cd_area <= 0.0:
+        return 0.0, 0.0, 0.0
+    if pa >= pb:
+        pu, tu, pd, sign = pa, ta, pb, 1.0
+    else:
+        pu, tu, pd, sign = pb, tb, pa, -1.0
+    c = cd_area * math.sqrt(gamma / (gas_r * tu))
+    r = pd / pu
+    phi, dphi = flow_function(r, gc)
+    m = c * pu * phi
+    dm_dpu = c * (phi - r * dphi)
+    dm_dpd = c * dphi
+    if sign > 0.0:
+        return m, dm_dpu, dm_dpd
+    return -m, -dm_dpd, -dm_dpu

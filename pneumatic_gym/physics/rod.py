@@ -1,0 +1,28 @@
+"""Force balance of piston, rod and load with inclination, hard stops and an environment.
+
+M x'' + F_f + F_ext = p1 A1 - p2 A2 - p_atm A_r - F_hs - M g sin(phi)  (seed eq.
+piston_forces, with the missing M restored). Hard stops (MODEL_NOTES erratum): at a limit
+the acceleration is zero only while the net force pushes into the stop, so the rod can
+leave; impacts are inelastic (the integrator zeroes the inward velocity).
+"""
+from __future__ import annotations
+
+from .._jit import njit
+
+
+@njit
+def contact_force(x: float, v: float, x_c: float, k_c: float, c_c: float) -> float:
+    """Force [N] of a compliant environment at x >= x_c, opposing +x; it can push but not pull."""
+    if k_c <= 0.0 or x <= x_c:
+        return 0.0
+    return max(0.0, k_c * (x - x_c) + c_c * v)
+
+
+@njit
+def acceleration(x: float, v: float, f_net: float, mass: float, x_min: float, x_max: float) -> float:
+    """x'' [m/s^2] from the net force f_net [N], zero while held against a stop."""
+    if x <= x_min and v <= 0.0 and f_net <= 0.0:
+        return 0.0
+    if x >= x_max and v >= 0.0 and f_net >= 0.0:
+        return 0.0
+    return f_net / mass

@@ -1,0 +1,118 @@
+"""Open-loop simulation API used by the paper reproduction, the tests and the benchmarks."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Callable, Union
+
+import numpy as np
+
+from . import layout as L
+from .integrator import advance
+from .params import ActuatorParams
+from .state import _check_range, empty_history, initial_state
+
+DEFAULT_DT_S = 50e-6
+"""Default integration step [s]; see README "Numerics" for the accuracy study behind it."""
+
+Currents = Union[tuple, Callable[[float], tuple]]
+Force = Union[float, Callable[[float], float]]
+
+
+@dataclass
+class Trajectory:
+    """Sampled trajectory; every array has one entry per sample time ``t`` [s]. SI units."""
+
+    t: np.ndarray  # time [s]
+    x: np.ndarray  # rod position [m]
+    v: np.ndarray  # rod velocity [m/s]
+    a: np.ndarray  # rod acceleration [m/s^2]
+    z: np.ndarray  # LuGre bristle deflection [m]
+    p1: np.ndarray  # chamber 1 pressure [Pa]
+    p2: np.ndarray  # chamber 2 pressure [Pa]
+    T1: np.ndarray  # chamber 1 temperature [K]
+    T2: np.ndarray  # chamber 2 temperature [K]
+    xs1: np.ndarray  # valve 1 spool position [m]
+    xs2: np.ndarray  # valve 2 spool position [m]
+    friction: np.ndarray  # friction force F_f [N]
+    f_contact: np.ndarray  # environment contact force [N]
+    mdot_valve1: np.ndarray  # valve 1 flow at the valve, + into chamber [kg/s]
+    mdot_valve2: np.ndarray
+    mdot_chamber1: np.ndarray  # flow reaching chamber 1 after the pipe [kg/s]
+    mdot_chamber2: np.ndarray
+    mdot_leak12: np.ndarray  # piston-seal leak 1 -> 2 [kg/s]
+    mdot_leak2a: np.ndarray  # rod-seal leak 2 -> ambient [kg/s]
+    mdot_supply: np.ndarray  # flow drawn from the supply [kg/s]
+    air_kg: np.ndarray  # cumulative air drawn from the supply [kg]
+    m1_in_kg: np.ndarray  # cumulative net mass into chamber 1 [kg]
+    m2_in_kg: np.ndarray  # cumulative net mass into chamber 2 [kg]
+    i1: np.ndarray  # solenoid current 1 [A] applied over the following sample
+    i2: np.ndarray
+    f_ext: np.ndarray  # external force [N] applied over the following sample
+    fault: float  # 0 healthy, else a FAULT_* code of pneumatic_gym.layout
+
+    def as_dict(self) -> dict:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+def _as_currents(currents_a: Currents) -> Callable[[float], tuple]:
+    if callable(currents_a):
+        return currents_a
+    pair = tuple(float(c) for c in currents_a)
+    if len(pair) != 2:
+        raise ValueError(f"currents_a must be a pair (i1, i2) in A, got {currents_a!r}")
+    return lambda t: pair
+
+
+def simulate(params: ActuatorParams, duration_s: float, currents_a: Currents, *,
+             f_ext_n: Force = 0.0, x0_m: float = 0.0, p1_0_pa: float | None = None,
+             p2_0_pa: float | None = None, dt_s: float | None = None,
+             sample_dt_s: float = 1e-4) -> Trajectory:
+    """Simulate the actuator open loop from rest.
+
+    currents_a: (i1, i2) [A] or a callable t -> (i1, i2); f_ext_n: force [N] opposing +x,
+    constant or callable t -> F. Both are sampled at the start of each ``sample_dt_s`` and
+    held (zero-order hold). Pressures default to ambient, temperatures to ambient.
+    dt_s: integration step (default ``DEFAULT_DT_S``); ``sample_dt_s`` must be a multiple.
+    """
+    if not isinstance(params, ActuatorParams):
+        raise TypeError(f"params must be ActuatorParams, got {type(params).__name__}")
+    dt = DEFAULT_DT_S if dt_s is None else dt_s
+    _check_range("dt_s", dt, 1e-9, 1e-3, "s")
+    _check_range("sample_dt_s", sample_dt_s, dt, 1.0, "s")
+    _check_range("duration_s", duration_s, 0.0, 1e5, "s")
+    n_sub = int(round(sample_dt_s / dt))
+    if abs(n_sub * dt - sample_dt_s) > 1e-9 * sample_dt_s:
+        raise ValueError(f"sample_dt_s = {sample_dt_s:g} must be a whole multiple of dt_s = {dt:g}")
+    cur = _as_currents(currents_a)
+    force = f_ext_n if callable(f_ext_n) else (lambda t, f=float(f_ext_n): f)
+    n = int(math.floor(duration_s / sample_dt_s + 1e-9)) + 1
+    state = initial_state(params, x0_m=x0_m, p1_pa=p1_0_pa, p2_pa=p2_0_pa)
+    hist = empty_history(params, dt)
+    prm = params.pack()
+    rows = np.zeros((n, L.NS))
+    dg = np.zeros((n, L.ND))
+    inputs = np.zeros((n, 3))
+    diag = np.zeros(L.ND)
+    # diagnostics of the initial state: a zero-length advance evaluates them
+    i1, i2 = cur(0.0)
+    advance(state, hist, prm, float(i1), float(i2), float(force(0.0)), dt, 0, diag)
+    for k in range(n):
+        rows[k] = state
+        dg[k] = diag
+        t = k * sample_dt_s
+        i1, i2 = cur(t)
+        f = float(force(t))
+        inputs[k] = (i1, i2, f)
+        if k + 1 < n:
+            advance(state, hist, prm, float(i1), float(i2), f, dt, n_sub, diag)
+    return Trajectory(
+        t=np.arange(n) * sample_dt_s, x=rows[:, L.X], v=rows[:, L.V], a=dg[:, L.D_ACCEL],
+        z=rows[:, L.Z], p1=rows[:, L.P1], p2=rows[:, L.P2], T1=rows[:, L.T1], T2=rows[:, L.T2],
+        xs1=rows[:, L.XS1], xs2=rows[:, L.XS2], friction=dg[:, L.D_FRICTION],
+        f_contact=dg[:, L.D_CONTACT], mdot_valve1=dg[:, L.D_VALVE1], mdot_valve2=dg[:, L.D_VALVE2],
+        mdot_chamber1=dg[:, L.D_CHAMBER1], mdot_chamber2=dg[:, L.D_CHAMBER2],
+        mdot_leak12=dg[:, L.D_LEAK12], mdot_leak2a=dg[:, L.D_LEAK2A], mdot_supply=dg[:, L.D_SUPPLY],
+        air_kg=rows[:, L.MAIR], m1_in_kg=rows[:, L.M1], m2_in_kg=rows[:, L.M2],
+        i1=inputs[:, 0], i2=inputs[:, 1], f_ext=inputs[:, 2], fault=float(state[L.FAULT]),
+    )

@@ -1,0 +1,60 @@
+"""Building initial state rows and pipe histories for the kernels (Python side)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import layout as L
+from .integrator import history_length
+from .params import ActuatorParams
+
+
+def initial_state(params: ActuatorParams, *, x0_m: float = 0.0, v0_m_per_s: float = 0.0,
+                  p1_pa: float | None = None, p2_pa: float | None = None,
+                  t1_k: float | None = None, t2_k: float | None = None) -> np.ndarray:
+    """A state row float64[NS]: rod at rest at x0_m, spools centred, bristles relaxed.
+
+    Pressures default to ambient, temperatures to the ambient temperature.
+    """
+    half = 0.5 * params.stroke_m
+    _check_range("x0_m", x0_m, -half, half, "m")
+    p1 = params.ambient_pressure_pa if p1_pa is None else p1_pa
+    p2 = params.ambient_pressure_pa if p2_pa is None else p2_pa
+    t1 = params.ambient_temperature_k if t1_k is None else t1_k
+    t2 = params.ambient_temperature_k if t2_k is None else t2_k
+    for name, val in (("p1_pa", p1), ("p2_pa", p2)):
+        _check_range(name, val, 1.0, 1e8, "Pa")
+    for name, val in (("t1_k", t1), ("t2_k", t2)):
+        _check_range(name, val, 1.0, 2000.0, "K")
+    _check_range("v0_m_per_s", v0_m_per_s, -100.0, 100.0, "m/s")
+    s = np.zeros(L.NS)
+    s[L.X] = x0_m
+    s[L.V] = v0_m_per_s
+    s[L.P1], s[L.P2], s[L.T1], s[L.T2] = p1, p2, t1, t2
+    return s
+
+
+def empty_history(params: ActuatorParams, h_s: float, length: int | None = None) -> np.ndarray:
+    """Zeroed pipe history float64[H, NHIST] (valves closed before t = 0)."""
+    n = history_length(params.pipe_delay_s, h_s) if length is None else length
+    return np.zeros((n, L.NHIST))
+
+
+def chamber_masses_kg(params: ActuatorParams, state: np.ndarray) -> tuple[float, float]:
+    """Air mass in each chamber, m = p V / (R T), including the dead volumes."""
+    a1, a2 = params.area_cap_m2, params.area_annulus_m2
+    half = 0.5 * params.stroke_m
+    v_tube = params.tube_volume_in_chamber * 0.25 * math.pi * params.tube_diameter_m**2 * params.tube_length_m
+    x = state[..., L.X]
+    v1 = params.dead_volume_1_m3 + v_tube + a1 * (half + x)
+    v2 = params.dead_volume_2_m3 + v_tube + a2 * (half - x)
+    r = params.gas_constant_j_per_kg_k
+    return state[..., L.P1] * v1 / (r * state[..., L.T1]), state[..., L.P2] * v2 / (r * state[..., L.T2])
+
+
+def _check_range(name: str, val: float, lo: float, hi: float, unit: str) -> None:
+    if not isinstance(val, (int, float, np.floating, np.integer)) or isinstance(val, bool):
+        raise TypeError(f"{name} must be a real number, got {type(val).__name__}")
+    if not math.isfinite(val) or val < lo or val > hi:
+        raise ValueError(f"{name} = {val!r} is out of range: valid [{lo:g}, {hi:g}] {unit}")
