@@ -1,0 +1,95 @@
+"""ActuatorParams: validation, immutability, round trips, provenance, packing order."""
+import math
+import re
+from pathlib import Path
+
+import pytest
+
+from pneumatic_gym import ActuatorParams, PARAMETER_TABLE
+from pneumatic_gym import layout as L
+from pneumatic_gym.params import parameter_table_markdown
+
+
+@pytest.mark.parametrize("field,value", [
+    ("piston_mass_kg", -0.1), ("dead_volume_1_m3", 0.0), ("bore_diameter_m", float("nan")),
+    ("load_mass_kg", -1.0), ("supply_pressure_pa", 0.0), ("inclination_rad", 2.0),
+])
+def test_out_of_range_names_field_and_range(field, value):
+    with pytest.raises(ValueError, match=rf"{field} = .* valid [\[(]"):
+        ActuatorParams().replace(**{field: value})
+
+
+@pytest.mark.parametrize("changes,match", [
+    (dict(rod_diameter_m=0.01), "rod_diameter_m"),
+    (dict(static_friction_n=0.5, coulomb_friction_n=1.0), "static_friction_n"),
+    (dict(spool_half_width_m=0.5e-3), "spool_half_width_m"),
+    (dict(supply_pressure_pa=9e4), "supply_pressure_pa"),
+])
+def test_cross_field_rules(changes, match):
+    with pytest.raises(ValueError, match=match):
+        ActuatorParams().replace(**changes)
+
+
+def test_type_errors():
+    with pytest.raises(TypeError, match="stroke_m"):
+        ActuatorParams(stroke_m="0.1")
+    with pytest.raises(TypeError, match="unknown"):
+        ActuatorParams().replace(bore=0.01)
+    with pytest.raises(TypeError, match="unknown"):
+        ActuatorParams.from_dict({"nope": 1.0})
+
+
+def test_immutable_and_replace_returns_copy():
+    p = ActuatorParams()
+    q = p.replace(load_mass_kg=2)
+    assert p.load_mass_kg == 0.0 and q.load_mass_kg == 2.0 and isinstance(q.load_mass_kg, float)
+    with pytest.raises(Exception):
+        p.load_mass_kg = 1.0
+
+
+def test_dict_round_trip():
+    p = ActuatorParams.paper()
+    d = p.to_dict()
+    assert all(isinstance(v, float) for v in d.values())
+    assert ActuatorParams.from_dict(d) == p
+
+
+def test_paper_preset_provenance_covers_every_field():
+    prov = ActuatorParams.provenance()
+    assert set(prov) == set(ActuatorParams.field_names())
+    assert {v["source"] for v in prov.values()} <= {"sourced", "derived", "calibrated", "assumed"}
+    p = ActuatorParams.paper()
+    # the paper's conditions (seed, section "Simulation results")
+    assert p.ambient_pressure_pa == 101325.0 and p.supply_pressure_pa == 701325.0
+    assert p.ambient_temperature_k == pytest.approx(293.15)
+    # rod/bore from the (i)-(l) equilibrium (MODEL_NOTES section 4)
+    assert (p.rod_diameter_m / p.bore_diameter_m) ** 2 == pytest.approx((815707 - 701325) / (815707 - 101325), rel=2e-3)
+
+
+def test_pack_order_matches_layout():
+    p = ActuatorParams()
+    packed = p.pack()
+    assert len(packed) == L.NP
+    names = {getattr(L, k): k for k in dir(L) if k.startswith("K_")}
+    assert len(names) == L.NP
+    for i, field in enumerate(ActuatorParams.field_names()):
+        assert packed[i] == getattr(p, field)
+    # spot checks of the index names against the fields they claim
+    assert packed[L.K_BORE] == p.bore_diameter_m and packed[L.K_CC] == p.contact_damping_n_s_per_m
+    assert packed[L.K_SIGMA0] == p.bristle_stiffness_n_per_m and packed[L.K_LT] == p.tube_length_m
+
+
+def test_derived_areas():
+    p = ActuatorParams()
+    assert p.area_cap_m2 == pytest.approx(math.pi * 0.01**2 / 4)
+    assert p.area_annulus_m2 == pytest.approx(math.pi * (0.01**2 - 0.004**2) / 4)
+
+
+def test_every_field_has_si_unit_documented():
+    for name, spec in PARAMETER_TABLE.items():
+        assert spec.unit and spec.meaning, name
+
+
+def test_readme_parameter_table_matches_code():
+    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    assert parameter_table_markdown() in readme, "regenerate with: python -m pneumatic_gym.readme_table README.md"
