@@ -1,0 +1,26 @@
+"""Bit-identical results across processes, and no warnings on the public API paths."""
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).parents[1]
+
+SNIPPET = """
+import hashlib, numpy as np, pneumatic_gym as pg
+tr = pg.simulate(**pg.paper_scenarios()["h"])
+print(hashlib.sha256(np.stack([tr.x, tr.v, tr.p1, tr.p2, tr.T1, tr.T2]).tobytes()).hexdigest())
+"""
+
+
+def _run(*args):
+    res = subprocess.run([sys.executable, *args], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert res.returncode == 0, res.stderr[-3000:]
+    return res.stdout.strip()
+
+
+def test_same_result_in_two_processes():
+    assert _run("-c", SNIPPET) == _run("-c", SNIPPET)
+
+
+def test_public_api_is_warning_free():
+    _run("-W", "error", "-c", SNIPPET)
