@@ -1,0 +1,65 @@
+"""A CleanRL-style CLI: an ``Args`` dataclass whose field docstrings become ``--help``.
+
+CleanRL uses tyro for this; argparse plus the docstrings read from the class source keeps
+the dependency list short. Supported field types: str, int, float, bool, Optional of those.
+"""
+from __future__ import annotations
+
+import argparse
+import ast
+import dataclasses
+import inspect
+import textwrap
+import typing
+
+
+def field_docs(cls) -> dict[str, str]:
+    """``{field: docstring}`` from the string literal written under each field."""
+    tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
+    body = tree.body[0].body
+    docs = {}
+    for a, b in zip(body, body[1:]):
+        if isinstance(a, ast.AnnAssign) and isinstance(b, ast.Expr) and isinstance(b.value, ast.Constant):
+            docs[a.target.id] = " ".join(str(b.value.value).split())
+    return docs
+
+
+def _base_type(tp):
+    if typing.get_origin(tp) in (typing.Union, getattr(__import__("types"), "UnionType", ())):
+        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        return args[0], True
+    return tp, False
+
+
+class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    pass
+
+
+def _bool(s: str) -> bool:
+    low = s.lower()
+    if low in ("1", "true", "yes", "on"):
+        return True
+    if low in ("0", "false", "no", "off"):
+        return False
+    raise argparse.ArgumentTypeError(f"expected true/false, got {s!r}")
+
+
+def parse(cls, argv=None, description: str | None = None):
+    """Parse ``argv`` into an instance of the dataclass ``cls`` (its __post_init__ validates)."""
+    hints = typing.get_type_hints(cls)
+    docs = field_docs(cls)
+    p = argparse.ArgumentParser(description=description or (cls.__doc__ or "").strip(),
+                                formatter_class=_Formatter)
+    for f in dataclasses.fields(cls):
+        tp, optional = _base_type(hints[f.name])
+        conv = _bool if tp is bool else tp
+        if optional:
+            conv = (lambda c: (lambda s: None if s.lower() == "none" else c(s)))(conv)
+        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+        p.add_argument("--" + f.name.replace("_", "-"), dest=f.name, type=conv, default=default,
+                       metavar=tp.__name__.upper(), help=docs.get(f.name, ""))
+    ns = p.parse_args(argv)
+    try:
+        return cls(**vars(ns))
+    except ValueError as exc:
+        p.error(str(exc))

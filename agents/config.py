@@ -1,0 +1,91 @@
+"""RL hyperparameters: ``configs/<algo>.yml`` keyed by env id (rl-baselines3-zoo layout).
+
+Each section holds *runner* keys (below) and everything else goes to the SB3 algorithm's
+constructor, checked against its signature so that a typo fails before training starts.
+"""
+from __future__ import annotations
+
+import inspect
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
+ALGOS = ("ppo", "sac")
+
+RUNNER_KEYS = {
+    "n_envs": "parallel envs of the native batched VecEnv (int >= 1)",
+    "total_timesteps": "env steps to train, summed over envs (int >= 1)",
+    "policy": "SB3 policy class name, e.g. MlpPolicy",
+    "normalize": "VecNormalize kwargs, e.g. {norm_obs: true, norm_reward: true}",
+    "env_kwargs": "keyword arguments of gym.make for the training env",
+    "eval_env_kwargs": "overrides of env_kwargs for the periodic evaluation env",
+}
+_ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu", "gelu")
+
+
+class ConfigError(ValueError):
+    """A config file or field is invalid; the message names the file and the field."""
+
+
+def algo_class(algo: str):
+    from stable_baselines3 import PPO, SAC
+
+    classes = {"ppo": PPO, "sac": SAC}
+    if algo not in classes:
+        raise ConfigError(f"algo = {algo!r}: valid {sorted(classes)}")
+    return classes[algo]
+
+
+def load_hyperparams(algo: str, env_id: str, config_dir: Path | str = CONFIG_DIR) -> dict[str, Any]:
+    """The section ``env_id`` of ``<config_dir>/<algo>.yml``, validated."""
+    path = Path(config_dir) / f"{algo}.yml"
+    if not path.exists():
+        raise ConfigError(f"{path}: no such config file (algo = {algo!r}, valid {list(ALGOS)})")
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
+    if not isinstance(data, dict) or env_id not in data:
+        ids = sorted(data) if isinstance(data, dict) else []
+        raise ConfigError(f"{path}: no section for env id {env_id!r}; sections: {ids}")
+    hp = dict(data[env_id] or {})
+    validate(hp, algo, where=f"{path}[{env_id}]")
+    return hp
+
+
+def validate(hp: dict[str, Any], algo: str, where: str = "config") -> None:
+    """Raise :class:`ConfigError` naming the field and its valid range/set."""
+    for key in ("n_envs", "total_timesteps"):
+        v = hp.get(key)
+        if not isinstance(v, int) or isinstance(v, bool) or v < 1:
+            raise ConfigError(f"{where}: {key} = {v!r}; {RUNNER_KEYS[key]}")
+    for key in ("normalize", "env_kwargs", "eval_env_kwargs", "policy_kwargs"):
+        if key in hp and not isinstance(hp[key], dict):
+            raise ConfigError(f"{where}: {key} must be a mapping, got {type(hp[key]).__name__}")
+    allowed = set(inspect.signature(algo_class(algo).__init__).parameters) - {"self", "env", "policy"}
+    unknown = set(hp) - set(RUNNER_KEYS) - allowed
+    if unknown:
+        raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)}; runner keys {sorted(RUNNER_KEYS)}, "
+                          f"{algo.upper()} arguments {sorted(allowed)}")
+    act = (hp.get("policy_kwargs") or {}).get("activation_fn")
+    if act is not None and act not in _ACTIVATIONS:
+        raise ConfigError(f"{where}: policy_kwargs.activation_fn = {act!r}; valid {list(_ACTIVATIONS)}")
+    lr = hp.get("learning_rate", 1e-3)
+    if not isinstance(lr, (int, float)) or not 0 < lr < 1:
+        raise ConfigError(f"{where}: learning_rate = {lr!r}; valid (0, 1)")
+
+
+def algo_kwargs(hp: dict[str, Any]) -> dict[str, Any]:
+    """The algorithm-constructor part of a section, with activation names turned into classes."""
+    import torch.nn as nn
+
+    kw = {k: v for k, v in hp.items() if k not in RUNNER_KEYS}
+    pk = dict(kw.get("policy_kwargs") or {})
+    if "activation_fn" in pk:
+        pk["activation_fn"] = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU,
+                               "leaky_relu": nn.LeakyReLU, "gelu": nn.GELU}[pk["activation_fn"]]
+    if pk:
+        kw["policy_kwargs"] = pk
+    return kw

@@ -1,0 +1,40 @@
+# PPO hyperparameters keyed by env id (rl-baselines3-zoo layout). Runner keys: n_envs,
+# total_timesteps, policy, normalize, env_kwargs, eval_env_kwargs; everything else goes to
+# stable_baselines3.PPO(...). Control step 1 ms: gamma 0.99 looks ~0.1 s ahead.
+ServoPneumatic-v0:
+  n_envs: 32
+  total_timesteps: 3_000_000
+  policy: MlpPolicy
+  normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
+  env_kwargs: {randomize: true}
+  eval_env_kwargs: {}
+  learning_rate: 3.0e-4
+  n_steps: 256
+  batch_size: 2048
+  n_epochs: 5
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -1.0}
+
+ServoPneumaticForce-v0:
+  n_envs: 32
+  total_timesteps: 3_000_000
+  policy: MlpPolicy
+  normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
+  env_kwargs: {randomize: true}
+  eval_env_kwargs: {}
+  learning_rate: 3.0e-4
+  n_steps: 256
+  batch_size: 2048
+  n_epochs: 5
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -1.0}
