@@ -8,3 +8,7 @@ from .simulate import DEFAULT_DT_S, Trajectory, simulate
 
 __all__ = ["ActuatorParams", "PARAMETER_TABLE", "simulate", "Trajectory", "paper_scenarios", "DEFAULT_DT_S"]
 __version__ = "0.1.0"
+
+from .envs import register_envs as _register_envs  # ServoPneumatic-v0, ServoPneumaticForce-v0
+
+_register_envs()

@@ -1,0 +1,102 @@
+"""Env throughput at 1 ms control, full paper model, randomization on.
+
+Measures, in one process and on the same machine state: the bare kernel (``advance``
+over one control step), the single env through ``gym.make`` (all wrappers), the bare env
+(``.unwrapped``), and the batched env (``make_vec``) at N envs. Prints steps/s and the
+Python overhead per step (env time minus kernel time).
+
+    PYTHONPATH=. python bench/bench_env.py [--steps 20000] [--num-envs 256] [--task position]
+"""
+from __future__ import annotations
+
+import argparse
+import time
+
+import gymnasium as gym
+import numpy as np
+
+import pneumatic_gym  # noqa: F401  (registers the envs)
+from pneumatic_gym import layout as L
+from pneumatic_gym.integrator import advance, advance_batch
+
+
+def _actions(n, shape, seed=0):
+    # a smooth random policy: keeps the valves busy without slamming into the stops forever
+    rng = np.random.default_rng(seed)
+    t = np.arange(n).reshape((n,) + (1,) * len(shape)) * 1e-3
+    f, ph = 1.0 + rng.uniform(size=shape), rng.uniform(0, 2 * np.pi, size=shape)
+    return (0.6 * np.sin(2 * np.pi * f * t + ph)).astype(np.float32)
+
+
+def bench_kernel(env, acts):
+    u = env.unwrapped
+    b = u._b
+    s, h, p = b.states[0].copy(), b.hists[0].copy(), b.prms[0].copy()
+    d = np.zeros(L.ND)
+    imax = u.spec_task.max_current_a
+    t0 = time.perf_counter()
+    for a in acts:
+        advance(s, h, p, float(a[0]) * imax, float(a[1]) * imax, 0.0, b.h, b.n_sub, d)
+    return len(acts) / (time.perf_counter() - t0)
+
+
+def bench_env(env, acts):
+    env.reset(seed=0)
+    t0 = time.perf_counter()
+    for a in acts:
+        _, _, term, trunc, _ = env.step(a)
+        if term or trunc:
+            env.reset()
+    return len(acts) / (time.perf_counter() - t0)
+
+
+def bench_vec(task, n_envs, steps):
+    env = gym.make_vec(f"ServoPneumatic{'Force' if task == 'force' else ''}-v0", num_envs=n_envs)
+    env.reset(seed=0)
+    acts = _actions(steps, (n_envs, 2))
+    env.step(acts[0])
+    t0 = time.perf_counter()
+    for a in acts:
+        env.step(a)
+    rate = steps * n_envs / (time.perf_counter() - t0)
+    env.close()
+    return rate
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--steps", type=int, default=20000)
+    ap.add_argument("--num-envs", type=int, default=256)
+    ap.add_argument("--vec-steps", type=int, default=200)
+    ap.add_argument("--task", default="position")
+    a = ap.parse_args()
+    env_id = "ServoPneumaticForce-v0" if a.task == "force" else "ServoPneumatic-v0"
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    acts = _actions(a.steps, (2,))
+    bench_env(env, acts[:500])  # warm up (JIT cache load, first-step checker)
+    k = bench_kernel(env, acts)
+    s = bench_env(env, acts)
+    r = bench_env(env.unwrapped, acts)
+    print(f"kernel only (advance, 1 ms, n_sub={env.unwrapped.n_substeps}): {k:10.0f} steps/s  ({1e6 / k:.2f} us/step)")
+    print(f"gym.make single env:                    {s:10.0f} steps/s  (overhead {1e6 / s - 1e6 / k:.2f} us/step)")
+    print(f"unwrapped single env:                   {r:10.0f} steps/s  (overhead {1e6 / r - 1e6 / k:.2f} us/step)")
+    v = bench_vec(a.task, a.num_envs, a.vec_steps)
+    print(f"make_vec N={a.num_envs}:                       {v:10.0f} env-steps/s ({1e6 / v:.2f} us/env-step)")
+    for other in ("InvertedPendulum-v5",):
+        try:
+            e = gym.make(other)
+        except Exception as exc:  # mujoco not installed
+            print(f"{other}: not available ({type(exc).__name__})")
+            continue
+        e.reset(seed=0)
+        t0 = time.perf_counter()
+        for _ in range(a.steps):
+            _, _, te, tr, _ = e.step(e.action_space.sample())
+            if te or tr:
+                e.reset()
+        print(f"{other}: {a.steps / (time.perf_counter() - t0):10.0f} steps/s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,46 @@
+"""Gymnasium environments: ``ServoPneumatic-v0`` (position) and ``ServoPneumaticForce-v0`` (force).
+
+``register_envs()`` runs on ``import pneumatic_gym``; the registration owns the time limit
+and the native batched env (``gymnasium.make_vec(id, num_envs=N)``).
+"""
+from __future__ import annotations
+
+import gymnasium as gym
+
+MAX_EPISODE_STEPS = 2000
+"""Registered time limit: 2 s at the default control_dt_s = 1 ms."""
+
+ENV_IDS = {"ServoPneumatic-v0": "position", "ServoPneumaticForce-v0": "force"}
+
+
+def register_envs() -> None:
+    """Register both ids (idempotent)."""
+    for env_id, task in ENV_IDS.items():
+        if env_id in gym.registry:
+            continue
+        gym.register(
+            id=env_id,
+            entry_point="pneumatic_gym.envs.servo_env:ServoPneumaticEnv",
+            vector_entry_point="pneumatic_gym.envs.vector_env:ServoPneumaticVectorEnv",
+            max_episode_steps=MAX_EPISODE_STEPS,
+            kwargs={"task": task},
+        )
+
+
+def __getattr__(name):  # lazy: importing pneumatic_gym must not pull in the env stack
+    if name == "ServoPneumaticEnv":
+        from .servo_env import ServoPneumaticEnv
+
+        return ServoPneumaticEnv
+    if name == "ServoPneumaticVectorEnv":
+        from .vector_env import ServoPneumaticVectorEnv
+
+        return ServoPneumaticVectorEnv
+    if name == "SB3VecEnv":
+        from .sb3 import SB3VecEnv
+
+        return SB3VecEnv
+    raise AttributeError(name)
+
+
+__all__ = ["register_envs", "ENV_IDS", "MAX_EPISODE_STEPS", "ServoPneumaticEnv", "ServoPneumaticVectorEnv", "SB3VecEnv"]

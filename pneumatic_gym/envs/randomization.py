@@ -1,0 +1,150 @@
+"""Domain randomization: pure functions of (nominal parameters, rng) -> episode parameters.
+
+Every range in :class:`RandomizationRanges` is commented with how it is applied (MuJoCo
+Playground convention): set ``=U(a,b)`` (the value is drawn), scale ``*U(a,b)`` (nominal
+times a draw) or offset ``+U(a,b)`` (nominal plus a draw). Draws come only from the rng
+passed in (the env's ``np_random``), in a fixed order, so seeding is exact; a range with
+a == b still consumes its draw, so pinning one range never shifts the others.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from ..params import ActuatorParams
+
+
+@dataclass(frozen=True)
+class RandomizationRanges:
+    """Per-episode randomization ranges, SI units. ``(a, b)`` pairs, a <= b."""
+
+    # LuGre friction (all six parameters)
+    bristle_stiffness_n_per_m: tuple = (0.5, 2.0)  # *U(a,b)
+    bristle_damping_n_s_per_m: tuple = (0.5, 2.0)  # *U(a,b)
+    viscous_friction_n_s_per_m: tuple = (0.7, 1.3)  # *U(a,b)
+    coulomb_friction_n: tuple = (0.7, 1.3)  # *U(a,b)
+    static_friction_n: tuple = (0.7, 1.3)  # *U(a,b), then raised to >= F_c
+    stribeck_velocity_m_per_s: tuple = (0.5, 2.0)  # *U(a,b)
+    # leakage (both seals)
+    piston_seal_leak_area_m2: tuple = (0.0, 3.0)  # *U(a,b)
+    rod_seal_leak_area_m2: tuple = (0.0, 3.0)  # *U(a,b)
+    # load and mounting
+    load_mass_kg: tuple = (0.0, 1.0)  # =U(a,b)
+    inclination_rad: tuple = (-0.2, 0.2)  # +U(a,b)
+    # supply and valves
+    supply_pressure_pa: tuple = (-1.0e5, 1.0e5)  # +U(a,b)
+    inlet_discharge_coeff: tuple = (0.8, 1.2)  # *U(a,b)
+    exhaust_discharge_coeff: tuple = (0.8, 1.2)  # *U(a,b)
+    # volumes and pipes
+    dead_volume_1_m3: tuple = (0.7, 1.5)  # *U(a,b)
+    dead_volume_2_m3: tuple = (0.7, 1.5)  # *U(a,b)
+    tube_length_m: tuple = (0.5, 2.0)  # *U(a,b)
+    # force task only: the compliant environment
+    contact_position_m: tuple = (-0.02, 0.02)  # +U(a,b)
+    contact_stiffness_n_per_m: tuple = (5.0e3, 5.0e4)  # =U(a,b)
+    contact_damping_n_s_per_m: tuple = (0.0, 50.0)  # =U(a,b)
+    # sensors and timing (not ActuatorParams fields; see SensorModel)
+    position_noise_m: tuple = (0.0, 2.0e-5)  # =U(a,b), std of additive Gaussian noise
+    velocity_noise_m_per_s: tuple = (0.0, 5.0e-3)  # =U(a,b)
+    pressure_noise_pa: tuple = (0.0, 1.0e3)  # =U(a,b)
+    force_noise_n: tuple = (0.0, 0.05)  # =U(a,b)
+    latency_steps: tuple = (0, 2)  # =U{a..b} integer control samples of action delay
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            a, b = getattr(self, f.name)
+            if not (math.isfinite(a) and math.isfinite(b) and a <= b):
+                raise ValueError(f"RandomizationRanges.{f.name} = {(a, b)!r}: need finite a <= b")
+        if self.latency_steps[0] < 0 or any(int(v) != v for v in self.latency_steps):
+            raise ValueError(f"latency_steps = {self.latency_steps!r}: need integers >= 0")
+
+
+SCALE = ("bristle_stiffness_n_per_m", "bristle_damping_n_s_per_m", "viscous_friction_n_s_per_m",
+         "coulomb_friction_n", "static_friction_n", "stribeck_velocity_m_per_s",
+         "piston_seal_leak_area_m2", "rod_seal_leak_area_m2", "inlet_discharge_coeff",
+         "exhaust_discharge_coeff", "dead_volume_1_m3", "dead_volume_2_m3", "tube_length_m")
+OFFSET = ("inclination_rad", "supply_pressure_pa")
+SET = ("load_mass_kg",)
+CONTACT_OFFSET = ("contact_position_m",)
+CONTACT_SET = ("contact_stiffness_n_per_m", "contact_damping_n_s_per_m")
+RANDOMIZED_FIELDS = SCALE + OFFSET + SET + CONTACT_OFFSET + CONTACT_SET
+"""ActuatorParams fields that may differ from nominal, in draw order."""
+
+
+@dataclass(frozen=True)
+class SensorModel:
+    """Measurement noise stds (SI) and the control latency of one episode."""
+
+    position_noise_m: float = 0.0
+    velocity_noise_m_per_s: float = 0.0
+    pressure_noise_pa: float = 0.0
+    force_noise_n: float = 0.0
+    latency_steps: int = 0
+
+    def noise_std(self) -> np.ndarray:
+        """float64[5]: stds of x, v, p1, p2, contact force (the order of the noise table)."""
+        return np.array([self.position_noise_m, self.velocity_noise_m_per_s, self.pressure_noise_pa,
+                         self.pressure_noise_pa, self.force_noise_n])
+
+
+def randomize_params(nominal: ActuatorParams, rng: np.random.Generator,
+                     ranges: RandomizationRanges, *, contact: bool) -> ActuatorParams:
+    """Episode parameters drawn around ``nominal``; pure given the rng state.
+
+    ``contact`` draws the compliant environment (force task); otherwise those draws are
+    still consumed but the nominal contact fields are kept. Values are clipped into the
+    valid ranges of :class:`ActuatorParams` where a range could leave them.
+    """
+    u = rng.uniform(size=len(RANDOMIZED_FIELDS))
+    ch = {}
+    for j, name in enumerate(RANDOMIZED_FIELDS):
+        a, b = getattr(ranges, name)
+        draw = a + (b - a) * u[j]
+        base = getattr(nominal, name)
+        if name in SCALE:
+            ch[name] = base * draw
+        elif name in OFFSET:
+            ch[name] = base + draw
+        elif name in SET or (contact and name in CONTACT_SET):
+            ch[name] = draw
+        elif contact:  # contact offset
+            ch[name] = base + draw
+    ch["static_friction_n"] = max(ch["static_friction_n"], ch["coulomb_friction_n"])
+    ch["inclination_rad"] = min(max(ch["inclination_rad"], -math.pi / 2), math.pi / 2)
+    ch["supply_pressure_pa"] = max(ch["supply_pressure_pa"], 1.05 * nominal.ambient_pressure_pa)
+    for name in ("inlet_discharge_coeff", "exhaust_discharge_coeff"):
+        ch[name] = min(ch[name], 1.0)
+    return nominal.replace(**ch)
+
+
+def sample_sensor(rng: np.random.Generator, ranges: RandomizationRanges) -> SensorModel:
+    """Noise stds and latency of one episode; pure given the rng state."""
+    u = rng.uniform(size=4)
+    names = ("position_noise_m", "velocity_noise_m_per_s", "pressure_noise_pa", "force_noise_n")
+    vals = {n: getattr(ranges, n)[0] + (getattr(ranges, n)[1] - getattr(ranges, n)[0]) * u[j]
+            for j, n in enumerate(names)}
+    lo, hi = ranges.latency_steps
+    return SensorModel(**vals, latency_steps=int(rng.integers(int(lo), int(hi) + 1)))
+
+
+def max_tube_length_m(nominal: ActuatorParams, ranges: RandomizationRanges) -> float:
+    """Longest tube a draw can give (sizes the pipe history of a batch up front)."""
+    return nominal.tube_length_m * max(ranges.tube_length_m[1], 1.0)
+
+
+def privileged_scales(nominal: ActuatorParams, ranges: RandomizationRanges) -> dict[str, float]:
+    """A fixed SI scale per randomized field so that value / scale is about in [0, 1]."""
+    out = {}
+    for name in RANDOMIZED_FIELDS:
+        a, b = getattr(ranges, name)
+        base = abs(getattr(nominal, name))
+        if name in SCALE:
+            s = base * max(abs(a), abs(b))
+        elif name in OFFSET or name in CONTACT_OFFSET:
+            s = base + max(abs(a), abs(b))
+        else:
+            s = max(abs(a), abs(b), base)
+        out[name] = s if s > 0.0 else 1.0
+    return out

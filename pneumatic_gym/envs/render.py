@@ -1,0 +1,124 @@
+"""Rendering: a cylinder drawing (chambers coloured by pressure, rod, reference marker) above
+a plot of the last half second. Matplotlib with persistent artists, so a frame only moves
+existing artists and redraws the Agg canvas (a few ms)."""
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+from .. import layout as L
+
+HISTORY_S = 0.5
+
+
+class Trace:
+    """The last HISTORY_S of x [m], ref [SI], force [N], p1, p2 [Pa] for the plot."""
+
+    def __init__(self, dt_s: float):
+        n = max(2, int(round(HISTORY_S / dt_s)))
+        self.dt_s = dt_s
+        self.rows = deque(maxlen=n)
+
+    def push(self, x, ref, force, p1, p2):
+        self.rows.append((x, ref, force, p1, p2))
+
+    def array(self) -> np.ndarray:
+        return np.asarray(self.rows)
+
+
+class Renderer:
+    def __init__(self, spec, mode: str):
+        import matplotlib
+
+        if mode == "rgb_array":
+            from matplotlib.backends.backend_agg import FigureCanvasAgg
+            from matplotlib.figure import Figure
+
+            self.fig = Figure(figsize=(6.4, 4.8), dpi=75)
+            FigureCanvasAgg(self.fig)
+        else:
+            import matplotlib.pyplot as plt
+
+            if matplotlib.get_backend().lower() == "agg":
+                raise RuntimeError("render_mode='human' needs an interactive matplotlib backend")
+            plt.ion()
+            self.fig = plt.figure(figsize=(6.4, 4.8))
+        self.mode = mode
+        self.spec = spec
+        nom = spec.nominal_params
+        self.half = 0.5 * nom.stroke_m
+        self.p_top = 1.2 * nom.supply_pressure_pa
+        self.p_atm = nom.ambient_pressure_pa
+        self.force = spec.task == "force"
+        self._build()
+
+    def _build(self):
+        from matplotlib.patches import Rectangle
+
+        h = self.half
+        ax = self.ax_cyl = self.fig.add_axes([0.06, 0.62, 0.9, 0.33])
+        ax.set_xlim(-h * 1.15, h * 2.3)
+        ax.set_ylim(-1.6, 1.6)
+        ax.set_axis_off()
+        ax.add_patch(Rectangle((-h * 1.05, -1.05), 2.1 * h, 2.1, fill=False, lw=2))  # barrel
+        self.ch1 = ax.add_patch(Rectangle((-h, -1), h, 2, color="C0"))
+        self.ch2 = ax.add_patch(Rectangle((0, -1), h, 2, color="C0"))
+        self.piston = ax.add_patch(Rectangle((-0.03 * h, -1), 0.06 * h, 2, color="0.2"))
+        self.rod = ax.add_patch(Rectangle((0, -0.25), 1.6 * h, 0.5, color="0.5"))
+        (self.ref_mark,) = ax.plot([0, 0], [-1.45, 1.45], "r-", lw=2)
+        if self.force:
+            self.wall = ax.add_patch(Rectangle((0, -1.5), 0.12 * h, 3.0, color="C2", alpha=0.6))
+        self.txt = ax.text(-h * 1.1, 1.25, "", fontsize=9)
+        ax2 = self.ax_hist = self.fig.add_axes([0.12, 0.1, 0.84, 0.44])
+        (self.l_y,) = ax2.plot([], [], "C0-", label="force [N]" if self.force else "x [mm]")
+        (self.l_r,) = ax2.plot([], [], "r--", label="reference")
+        ax2.set_xlim(-HISTORY_S, 0)
+        ax2.set_xlabel("t − now [s]")
+        ax2.legend(loc="upper left", fontsize=8)
+        if self.force:
+            ax2.set_ylim(-2, self.spec.force_range_n[1] * 1.3)
+        else:
+            ax2.set_ylim(-h * 1100, h * 1100)
+
+    def _colour(self, p):
+        u = float(np.clip((p - self.p_atm) / (self.p_top - self.p_atm), 0, 1))
+        return (u, 0.3 * (1 - u), 1 - u)
+
+    def draw(self, state, trace: Trace, params):
+        h = self.half
+        x = state[L.X]
+        self.ch1.set_width(h + x)
+        self.ch2.set_x(x)
+        self.ch2.set_width(h - x)
+        self.ch1.set_color(self._colour(state[L.P1]))
+        self.ch2.set_color(self._colour(state[L.P2]))
+        self.piston.set_x(x - 0.03 * h)
+        self.rod.set_x(x)
+        rows = trace.array()
+        ref = rows[-1, 1]
+        if self.force:
+            xc = params.contact_position_m + 1.6 * h  # wall sits at the rod tip's contact point
+            self.wall.set_x(xc)
+            self.ref_mark.set_xdata([xc, xc])
+            y, r = rows[:, 2], rows[:, 1]
+        else:
+            self.ref_mark.set_xdata([ref, ref])
+            y, r = rows[:, 0] * 1e3, rows[:, 1] * 1e3
+        t = (np.arange(len(rows)) - (len(rows) - 1)) * trace.dt_s
+        self.l_y.set_data(t, y)
+        self.l_r.set_data(t, r)
+        self.txt.set_text(f"p1 {state[L.P1] / 1e5:5.2f} bar   p2 {state[L.P2] / 1e5:5.2f} bar   "
+                          f"x {x * 1e3:6.1f} mm   v {state[L.V]:5.2f} m/s")
+        self.fig.canvas.draw()
+        if self.mode == "human":
+            self.fig.canvas.flush_events()
+            return None
+        return np.asarray(self.fig.canvas.buffer_rgba())[..., :3].copy()
+
+    def close(self):
+        if self.mode == "human":
+            import matplotlib.pyplot as plt
+
+            plt.close(self.fig)
+        self.fig = None

@@ -1,0 +1,262 @@
+"""``ServoPneumatic-v0`` / ``ServoPneumaticForce-v0``: the single-actuator Gymnasium env."""
+from __future__ import annotations
+
+from dataclasses import asdict
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from ..integrator import advance
+from ..params import ActuatorParams
+from ..simulate import DEFAULT_DT_S
+from . import kernels as K
+from .randomization import RandomizationRanges
+from .references import ReferenceConfig
+from .rewards import TERM_NAMES, RewardWeights
+from .task import OBS_BOUND, Batch, TaskSpec, check_options, draw_episode
+
+
+def make_spec(task="position", control_dt_s=1e-3, sim_dt_s=DEFAULT_DT_S, max_current_a=0.5, randomize=True,
+              ranges=None, reference=None, reference_duration_s=2.0, preview_steps=(10, 20, 50),
+              stroke_margin_m=0.01, force_range_n=(2.0, 30.0), contact_position_m=0.0,
+              contact_stiffness_n_per_m=2.0e4, contact_damping_n_s_per_m=20.0, approach_gap_m=0.005,
+              tracking_weight=1.0, action_rate_weight=0.01, air_weight=0.0, include_temperatures=False,
+              include_spools=False, include_privileged=False, nominal_params=None) -> TaskSpec:
+    """The env kwargs (see the Arguments table of :class:`ServoPneumaticEnv`) -> :class:`TaskSpec`."""
+    return TaskSpec(
+        task=task, control_dt_s=control_dt_s, sim_dt_s=sim_dt_s, max_current_a=max_current_a,
+        randomize=bool(randomize), ranges=RandomizationRanges() if ranges is None else ranges,
+        reference=ReferenceConfig() if reference is None else reference,
+        reference_duration_s=reference_duration_s, preview_steps=tuple(preview_steps),
+        stroke_margin_m=stroke_margin_m, force_range_n=tuple(force_range_n), contact_position_m=contact_position_m,
+        contact_stiffness_n_per_m=contact_stiffness_n_per_m, contact_damping_n_s_per_m=contact_damping_n_s_per_m,
+        approach_gap_m=approach_gap_m,
+        weights=RewardWeights(tracking_weight, action_rate_weight, air_weight),
+        include_temperatures=include_temperatures, include_spools=include_spools,
+        include_privileged=include_privileged, nominal_params=nominal_params)
+
+
+def step_info(v: list) -> dict:
+    """The per-step info dict from one row of ``kernels.post_step``'s ``out`` (as a list)."""
+    return {"x_m": v[K.O_X], "v_m_per_s": v[K.O_V], "ref": v[K.O_REF], "error": v[K.O_ERR],
+            "force_n": v[K.O_FORCE], "air_kg": v[K.O_AIRKG], "p1_pa": v[K.O_P1], "p2_pa": v[K.O_P2],
+            "currents_a": (v[K.O_I1], v[K.O_I2]), "fault": v[K.O_FAULT],
+            "reward_terms": {"tracking": v[K.O_TRACK], "action_rate": v[K.O_RATE], "air": v[K.O_AIR]}}
+
+
+def reset_info(batch: Batch, i: int, kind: str) -> dict:
+    return {"params": batch.params[i].to_dict(), "sensor": asdict(batch.sensors[i]), "reference_kind": kind,
+            **step_info(batch.out[i].tolist())}
+
+
+class ServoPneumaticEnv(gym.Env):
+    r"""
+    ## Description
+    A ø10 mm double-acting pneumatic cylinder (stroke ≈ 0.15 m) driven by two proportional
+    3-way valves, one per chamber, simulated with the full model of Trentini, dos Santos &
+    Ferreira (arXiv 2011.06659): LuGre friction, chamber thermodynamics with wall heat
+    transfer, both seals leaking, valve spool dynamics, resistive pipes with transport delay,
+    hard stops. The agent sets the two solenoid currents every ``control_dt_s`` (1 ms); the
+    integrator takes ``n_substeps = control_dt_s / sim_dt_s`` steps in one numba call.
+
+    * ``task="position"`` (``ServoPneumatic-v0``): track a reference rod position.
+    * ``task="force"`` (``ServoPneumaticForce-v0``): the rod pushes against a compliant
+      environment (a spring-damper at ``contact_position_m``, force only while x ≥ x_c) and
+      tracks a reference contact force.
+
+    References (``references.py``) are drawn per episode from ``np_random``: step,
+    multistep, sine, chirp, trapezoidal and minimum-jerk (S-curve) point-to-point profiles,
+    inside the usable stroke (stroke minus ``stroke_margin_m`` at each stop) or inside
+    ``force_range_n``.
+
+    ## Action Space
+    ``Box(-1, 1, (2,), float32)``. Current of valve j: ``i_j = max_current_a * clip(a_j, -1, 1)``.
+    Out-of-range actions are clipped (the clipped value is also what ``prev_action`` reports and
+    the action-rate term sees). A NaN/inf action or a shape other than (2,) raises ``ValueError``
+    and leaves the env untouched. With a control latency of d samples (randomized), the current
+    applied during step k is that of action k - d (zero before the episode start).
+
+    | Num | Action                               | Control Min | Control Max | Type (Unit)       |
+    |-----|--------------------------------------|-------------|-------------|-------------------|
+    | 0   | solenoid current of valve 1 (cap side; + opens supply → chamber 1, − opens chamber 1 → exhaust) | -1 | 1 | current (A / max_current_a) |
+    | 1   | solenoid current of valve 2 (rod side; + opens supply → chamber 2, − opens chamber 2 → exhaust) | -1 | 1 | current (A / max_current_a) |
+
+    ## Observation Space
+    Flat ``Box(-10, 10, (n,), float32)``; each field is its SI value divided by a fixed scale,
+    so that the physical value is ``obs[env.unwrapped.obs_layout[key]] * env.unwrapped.obs_scale[key]``.
+    Values are clipped to ±10 (reached only in extreme pressure spikes). x, v, p1, p2 and the
+    force carry the episode's sensor noise; ``error`` is computed from the noisy measurement.
+
+    | Key          | Size | Observation                                              | Scale                | Type (Unit) |
+    |--------------|------|----------------------------------------------------------|----------------------|-------------|
+    | x            | 1    | rod position, 0 = mid-stroke, + extends                  | stroke / 2           | position (m) |
+    | v            | 1    | rod velocity                                             | 2 m/s                | velocity (m/s) |
+    | p1           | 1    | chamber 1 (cap side) absolute pressure                   | nominal supply p     | pressure (Pa) |
+    | p2           | 1    | chamber 2 (rod side) absolute pressure                   | nominal supply p     | pressure (Pa) |
+    | force        | 1    | measured contact force (force task only)                 | force_range_n[1]     | force (N) |
+    | ref          | 1    | reference now                                            | stroke/2 or force_range_n[1] | position (m) or force (N) |
+    | ref_preview  | P    | reference ``preview_steps`` control steps ahead          | as ref               | position (m) or force (N) |
+    | error        | 1    | ref − measured x (or measured force)                     | as ref               | position (m) or force (N) |
+    | prev_action  | 2    | last (clipped) commanded currents                        | max_current_a        | current (A) |
+    | t1, t2       | 1+1  | chamber temperatures (``include_temperatures``)           | 300 K                | temperature (K) |
+    | xs1, xs2     | 1+1  | spool positions (``include_spools``)                      | nominal spool travel | position (m) |
+    | param:<name> | 1 each | randomized parameters, SI, and ``latency_s`` (``include_privileged``, for an asymmetric critic) | fixed per field | SI unit of the field |
+
+    ## Rewards
+    See ``rewards.py``: ``reward = tracking + action_rate + air`` with
+    ``tracking = tracking_weight * max(0, 1 - |ref - y| / e_max)`` ∈ [0, w] (y true position
+    or force; e_max the usable stroke or the force range top), ``action_rate =
+    -action_rate_weight * mean((a - a_prev)^2)``, ``air = -air_weight * (supply air this step)
+    / (1e-4 kg/s * control_dt_s)``. The terms are in ``info["reward_terms"]`` and sum exactly to
+    the reward. Tracking is never negative, so ending early never pays.
+
+    ## Starting State
+    Rod at rest, spools centred, both chambers at ambient pressure and temperature, pipes empty.
+    Position task: x0 ~ U(usable stroke); force task: x0 = x_c − U(0, approach_gap_m), just
+    short of the contact. With ``randomize=True`` the parameters, sensor noise and latency are
+    drawn first (``randomization.py``); ``info`` at reset holds them (``"params"``, ``"sensor"``)
+    and the reference kind.
+
+    ## Episode End
+    * Termination: only on a numerical fault of the integrator (``info["fault"] != 0``, a
+      ``pneumatic_gym.layout.FAULT_*`` code). No penalty is attached.
+    * Truncation: the registered time limit, 2000 steps (2 s at the default 1 ms).
+    References longer than ``reference_duration_s`` continue with a new program (its preview
+    does not see across the boundary).
+
+    ## Arguments
+    ``gym.make("ServoPneumatic-v0", **kwargs)``; reset options: ``{"params": {field: value} or
+    ActuatorParams}`` pins parameters for that episode (over the draw), ``{"reference": {"kind":
+    str, "values": SI array per step}}``, ``{"x0_m": float}``; invalid options raise ``ValueError``
+    and leave the env unchanged.
+
+    | Parameter                  | Type            | Default          | Description |
+    |----------------------------|-----------------|------------------|-------------|
+    | task                       | str             | "position"       | "position" or "force" |
+    | control_dt_s               | float           | 1e-3             | control interval (s) |
+    | sim_dt_s                   | float           | DEFAULT_DT_S     | integration step (s); n_substeps = control_dt_s / sim_dt_s |
+    | max_current_a              | float           | 0.5              | current at action ±1 (A) |
+    | randomize                  | bool            | True             | domain randomization; False = nominal, noiseless, no latency |
+    | ranges                     | RandomizationRanges | defaults     | randomization ranges |
+    | reference                  | ReferenceConfig | defaults         | reference generator ranges and kinds |
+    | reference_duration_s       | float           | 2.0              | length of one reference program (s) |
+    | preview_steps              | tuple[int]      | (10, 20, 50)     | reference preview offsets (control steps) |
+    | stroke_margin_m            | float           | 0.01             | reference keeps this far from each stop (m) |
+    | force_range_n              | (float, float)  | (2, 30)          | force reference range (N) |
+    | contact_position_m, contact_stiffness_n_per_m, contact_damping_n_s_per_m | float | 0, 2e4, 20 | nominal environment (force task; m, N/m, N s/m) |
+    | approach_gap_m             | float           | 0.005            | max start distance short of the contact (m) |
+    | tracking_weight, action_rate_weight, air_weight | float | 1, 0.01, 0 | reward weights |
+    | include_temperatures, include_spools, include_privileged | bool | False | optional observation fields |
+    | nominal_params             | ActuatorParams  | ActuatorParams.paper() | nominal actuator |
+    | render_mode                | str             | None             | "rgb_array" or "human" |
+
+    ## Version History
+    * v0: initial release.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
+
+    def __init__(self, render_mode: str | None = None, **kwargs):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode = {render_mode!r}: choose from {self.metadata['render_modes']}")
+        self.spec_task = make_spec(**kwargs)
+        self.render_mode = render_mode
+        self.control_dt_s = self.spec_task.control_dt_s
+        self.sim_dt_s = self.spec_task.sim_dt_s
+        self.n_substeps = self.spec_task.n_substeps
+        self.nominal_params: ActuatorParams = self.spec_task.nominal_params
+        self._alloc(self.spec_task.history_rows())
+        self.obs_layout: dict[str, slice] = dict(self._b.layout)
+        self.obs_scale: dict[str, float] = dict(self._b.scale)
+        self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
+        self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (self._b.nobs,), np.float32)
+        self.reward_terms = TERM_NAMES
+        self._kind = None
+        self._renderer = None
+        self._trace = None
+
+    def _alloc(self, hist_rows: int) -> None:
+        b = self._b = Batch(self.spec_task, 1, hist_rows)
+        self._row = (b.states[0], b.hists[0], b.prms[0])
+        self._post = (b.states, b.diags, b.currents, b.refs, b.noise, b.ring, b.ints, b.envf, b.offsets,
+                      b.sel, b.inv, b.cfg)
+
+    @property
+    def params(self) -> ActuatorParams | None:
+        """The parameters of the current episode."""
+        return self._b.params[0]
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        opts = check_options(self.spec_task, options)
+        old_rng, old_seed = self._np_random, self._np_random_seed
+        old_state = None if old_rng is None else old_rng.bit_generator.state
+        super().reset(seed=seed)
+        try:
+            ep = draw_episode(self.spec_task, self.np_random, opts)
+        except ValueError:
+            self._np_random, self._np_random_seed = old_rng, old_seed
+            if old_rng is not None:
+                old_rng.bit_generator.state = old_state
+            raise
+        rows = self.spec_task.history_rows([ep.params])
+        if rows > self._b.hists.shape[1]:
+            self._alloc(rows)
+        self._b.write(0, ep)
+        self._kind = ep.kind
+        if self.render_mode is not None:
+            self._trace_reset()
+        if self.render_mode == "human":
+            self.render()
+        return self._b.obs[0].copy(), reset_info(self._b, 0, ep.kind)
+
+    def step(self, action):
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (2,):
+            raise ValueError(f"action must have shape (2,), got {a.shape}")
+        b = self._b
+        if K.pre_step(a.reshape(1, 2), b.ring, b.ints, b.currents, b.cfg) >= 0:
+            raise ValueError(f"action must be finite, got {action!r}")
+        s, hh, p = self._row
+        advance(s, hh, p, b.currents[0, 0], b.currents[0, 1], 0.0, b.h, b.n_sub, b.diags[0])
+        K.post_step(*self._post, 1, b.obs, b.out)
+        if b.ints[0, K.I_K] >= self.spec_task.program_steps:
+            b.roll_program(0, self.np_random)
+        v = b.out[0].tolist()
+        if self._trace is not None:
+            self._trace_push(v)
+        if self.render_mode == "human":
+            self.render()
+        return b.obs[0].copy(), v[K.O_REWARD], v[K.O_FAULT] != 0.0, False, step_info(v)
+
+    # rendering ---------------------------------------------------------------
+    def _trace_reset(self):
+        from .render import Trace
+
+        self._trace = Trace(self.control_dt_s)
+        self._trace_push(self._b.out[0].tolist())
+
+    def _trace_push(self, v):
+        self._trace.push(v[K.O_X], v[K.O_REF], v[K.O_FORCE], v[K.O_P1], v[K.O_P2])
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
+            return None
+        if self._trace is None:
+            return None
+        from .render import Renderer
+
+        if self._renderer is None:
+            self._renderer = Renderer(self.spec_task, self.render_mode)
+        return self._renderer.draw(self._b.states[0], self._trace, self._b.params[0])
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __getstate__(self):
+        d = self.__dict__.copy()
+        d["_renderer"] = None  # matplotlib figures do not pickle; redrawn on demand
+        return d

@@ -1,0 +1,332 @@
+"""What the single and the batched env share: the task configuration, the observation
+layout, the per-episode draw (pure: rng -> episode) and the N-row array state.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import layout as L
+from ..integrator import history_length
+from ..params import ActuatorParams
+from ..simulate import DEFAULT_DT_S
+from ..state import initial_state
+from . import kernels as K
+from .randomization import (RANDOMIZED_FIELDS, RandomizationRanges, SensorModel, max_tube_length_m,
+                            privileged_scales, randomize_params, sample_sensor)
+from .references import ReferenceConfig, sample_reference
+from .rewards import AIR_REFERENCE_FLOW_KG_PER_S, RewardWeights
+
+TASKS = ("position", "force")
+VELOCITY_SCALE_M_PER_S = 2.0
+TEMPERATURE_SCALE_K = 300.0
+OBS_BOUND = 10.0
+OPTION_KEYS = ("params", "reference", "x0_m")
+
+
+def _positive(name, v, unit):
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) or not math.isfinite(v) or v <= 0:
+        raise ValueError(f"{name} = {v!r} must be a finite number > 0 [{unit}]")
+    return float(v)
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """Everything an episode depends on except the rng; built once from the env kwargs."""
+
+    task: str = "position"
+    control_dt_s: float = 1e-3
+    sim_dt_s: float = DEFAULT_DT_S
+    max_current_a: float = 0.5
+    randomize: bool = True
+    ranges: RandomizationRanges = field(default_factory=RandomizationRanges)
+    reference: ReferenceConfig = field(default_factory=ReferenceConfig)
+    reference_duration_s: float = 2.0
+    preview_steps: tuple = (10, 20, 50)
+    stroke_margin_m: float = 0.01
+    force_range_n: tuple = (2.0, 30.0)
+    contact_position_m: float = 0.0
+    contact_stiffness_n_per_m: float = 2.0e4
+    contact_damping_n_s_per_m: float = 20.0
+    approach_gap_m: float = 0.005
+    weights: RewardWeights = field(default_factory=RewardWeights)
+    include_temperatures: bool = False
+    include_spools: bool = False
+    include_privileged: bool = False
+    nominal_params: ActuatorParams | None = None
+
+    def __post_init__(self):
+        if self.task not in TASKS:
+            raise ValueError(f"task = {self.task!r}: choose from {TASKS}")
+        _positive("control_dt_s", self.control_dt_s, "s")
+        _positive("sim_dt_s", self.sim_dt_s, "s")
+        n_sub = round(self.control_dt_s / self.sim_dt_s)
+        if n_sub < 1 or abs(n_sub * self.sim_dt_s - self.control_dt_s) > 1e-9 * self.control_dt_s:
+            raise ValueError(f"control_dt_s = {self.control_dt_s:g} must be a whole multiple of sim_dt_s = {self.sim_dt_s:g}")
+        _positive("max_current_a", self.max_current_a, "A")
+        _positive("reference_duration_s", self.reference_duration_s, "s")
+        if any(int(p) != p or p < 1 for p in self.preview_steps):
+            raise ValueError(f"preview_steps = {self.preview_steps!r}: need integers >= 1")
+        lo, hi = self.force_range_n
+        if not (0.0 <= lo < hi and math.isfinite(hi)):
+            raise ValueError(f"force_range_n = {self.force_range_n!r}: need 0 <= lo < hi [N]")
+        nom = ActuatorParams.paper() if self.nominal_params is None else self.nominal_params
+        if not isinstance(nom, ActuatorParams):
+            raise TypeError(f"nominal_params must be ActuatorParams, got {type(nom).__name__}")
+        if self.task == "force":
+            nom = nom.replace(contact_position_m=self.contact_position_m,
+                              contact_stiffness_n_per_m=self.contact_stiffness_n_per_m,
+                              contact_damping_n_s_per_m=self.contact_damping_n_s_per_m)
+        object.__setattr__(self, "nominal_params", nom)
+        half = 0.5 * nom.stroke_m
+        if not (0.0 <= self.stroke_margin_m < half):
+            raise ValueError(f"stroke_margin_m = {self.stroke_margin_m!r} must be in [0, {half:g}) m")
+        if self.task == "force":
+            reach = abs(self.contact_position_m) + self.ranges.contact_position_m[1] + self.approach_gap_m
+            if reach >= half - self.stroke_margin_m:
+                raise ValueError("contact_position_m +- its randomization and approach_gap_m must stay inside the usable stroke")
+
+    # derived -----------------------------------------------------------------
+    @property
+    def n_substeps(self) -> int:
+        return int(round(self.control_dt_s / self.sim_dt_s))
+
+    @property
+    def program_steps(self) -> int:
+        """Control steps per reference program (a new one is drawn after them)."""
+        return max(1, int(round(self.reference_duration_s / self.control_dt_s)))
+
+    @property
+    def ref_range(self) -> tuple[float, float]:
+        """[lo, hi] of the reference: usable stroke [m] or force range [N]."""
+        if self.task == "force":
+            return float(self.force_range_n[0]), float(self.force_range_n[1])
+        half = 0.5 * self.nominal_params.stroke_m - self.stroke_margin_m
+        return -half, half
+
+    @property
+    def ref_scale(self) -> float:
+        return self.force_range_n[1] if self.task == "force" else 0.5 * self.nominal_params.stroke_m
+
+    @property
+    def error_max(self) -> float:
+        lo, hi = self.ref_range
+        return hi if self.task == "force" else hi - lo
+
+    @property
+    def max_latency(self) -> int:
+        return int(self.ranges.latency_steps[1]) if self.randomize else 0
+
+    def history_rows(self, params: list[ActuatorParams] = ()) -> int:
+        """Pipe-history length that holds any draw (and the given params)."""
+        nom = self.nominal_params
+        longest = max([max_tube_length_m(nom, self.ranges) if self.randomize else nom.tube_length_m]
+                      + [p.tube_length_m for p in params])
+        return history_length(nom.replace(tube_length_m=longest).pipe_delay_s, self.sim_dt_s)
+
+    def obs_fields(self) -> list[tuple[str, list[int], float]]:
+        """(key, raw indices of kernels.R_*, SI scale) in observation order."""
+        nom, rs = self.nominal_params, self.ref_scale
+        npv = len(self.preview_steps)
+        f = [("x", [K.R_X], 0.5 * nom.stroke_m), ("v", [K.R_V], VELOCITY_SCALE_M_PER_S),
+             ("p1", [K.R_P1], nom.supply_pressure_pa), ("p2", [K.R_P2], nom.supply_pressure_pa)]
+        if self.task == "force":
+            f.append(("force", [K.R_FORCE], rs))
+        f += [("ref", [K.R_REF], rs), ("ref_preview", list(range(K.R_PREVIEW, K.R_PREVIEW + npv)), rs),
+              ("error", [K.R_ERR], rs), ("prev_action", [K.R_A1, K.R_A2], self.max_current_a)]
+        if self.include_temperatures:
+            f += [("t1", [K.R_T1], TEMPERATURE_SCALE_K), ("t2", [K.R_T2], TEMPERATURE_SCALE_K)]
+        if self.include_spools:
+            f += [("xs1", [K.R_XS1], nom.spool_travel_m), ("xs2", [K.R_XS2], nom.spool_travel_m)]
+        if self.include_privileged:
+            sc = privileged_scales(nom, self.ranges)
+            for j, name in enumerate(self.privileged_names()):
+                f.append((f"param:{name}", [K.R_PREVIEW + npv + j], sc.get(name, 1.0)))
+        return f
+
+    def privileged_names(self) -> tuple[str, ...]:
+        names = tuple(n for n in RANDOMIZED_FIELDS if self.task == "force" or not n.startswith("contact"))
+        return names + ("latency_s",)
+
+    def cfg_array(self) -> np.ndarray:
+        c = np.zeros(K.NC)
+        w = self.weights
+        c[K.C_IMAX], c[K.C_WTRACK], c[K.C_WRATE], c[K.C_WAIR] = self.max_current_a, w.tracking, w.action_rate, w.air
+        c[K.C_EMAX] = self.error_max
+        c[K.C_AIRKG] = AIR_REFERENCE_FLOW_KG_PER_S * self.control_dt_s
+        c[K.C_FORCE] = 1.0 if self.task == "force" else 0.0
+        c[K.C_BOUND] = OBS_BOUND
+        return c
+
+
+@dataclass
+class EpisodeDraw:
+    """One episode's draws: parameters, sensors, start, reference program and noise (SI)."""
+
+    params: ActuatorParams
+    sensor: SensorModel
+    x0_m: float
+    kind: str
+    ref: np.ndarray  # float64[program_steps + max preview + 1]
+    noise: np.ndarray  # float64[program_steps + 1, 5], already times the stds
+
+
+def check_options(spec: TaskSpec, options: dict | None) -> dict:
+    """Validate reset options without touching any state; returns a normalized dict."""
+    if options is None:
+        return {}
+    if not isinstance(options, dict):
+        raise ValueError(f"options must be a dict, got {type(options).__name__}")
+    bad = set(options) - set(OPTION_KEYS)
+    if bad:
+        raise ValueError(f"unknown reset option(s) {sorted(bad)}; valid: {OPTION_KEYS}")
+    out = {}
+    if "params" in options:
+        p = options["params"]
+        if isinstance(p, ActuatorParams):
+            p = p.to_dict()
+        if not isinstance(p, dict):
+            raise ValueError("options['params'] must be a dict {field: value} or an ActuatorParams")
+        try:
+            spec.nominal_params.replace(**p)  # field names and single-field ranges
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"options['params'] rejected: {exc}") from None
+        out["params"] = dict(p)
+    half = 0.5 * spec.nominal_params.stroke_m
+    if "x0_m" in options:
+        x0 = options["x0_m"]
+        if isinstance(x0, bool) or not isinstance(x0, (int, float, np.floating)) or not -half <= x0 <= half:
+            raise ValueError(f"options['x0_m'] = {x0!r} must be a number in [{-half:g}, {half:g}] m")
+        out["x0_m"] = float(x0)
+    if "reference" in options:
+        r = options["reference"]
+        if not isinstance(r, dict) or set(r) - {"kind", "values"}:
+            raise ValueError("options['reference'] must be a dict with 'kind' (str) and/or 'values' (SI array)")
+        if "kind" in r and r["kind"] not in spec.reference.kinds + tuple(
+                k for k in ("step", "multistep", "sine", "chirp", "trapezoid", "scurve")):
+            raise ValueError(f"options['reference']['kind'] = {r['kind']!r} unknown")
+        if "values" in r:
+            v = np.asarray(r["values"], dtype=np.float64).ravel()
+            lo, hi = (-half, half) if spec.task == "position" else (0.0, np.inf)
+            if v.size == 0 or not np.all(np.isfinite(v)) or v.min() < lo or v.max() > hi:
+                raise ValueError(f"options['reference']['values'] must be non-empty, finite and in [{lo:g}, {hi:g}]")
+            r = {**r, "values": v}
+        out["reference"] = r
+    return out
+
+
+def draw_episode(spec: TaskSpec, rng: np.random.Generator, opts: dict) -> EpisodeDraw:
+    """Pure given the rng state: the draws always happen in the same order and number."""
+    force = spec.task == "force"
+    nom = spec.nominal_params
+    if spec.randomize:
+        params = randomize_params(nom, rng, spec.ranges, contact=force)
+        sensor = sample_sensor(rng, spec.ranges)
+    else:
+        params, sensor = nom, SensorModel()
+    if "params" in opts:
+        try:
+            params = params.replace(**opts["params"])
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"options['params'] rejected with the drawn parameters: {exc}") from None
+    lo, hi = spec.ref_range
+    u0 = rng.uniform()
+    if force:
+        x0 = params.contact_position_m - spec.approach_gap_m * u0
+    else:
+        x0 = lo + (hi - lo) * u0
+    x0 = opts.get("x0_m", x0)
+    n = spec.program_steps + max(spec.preview_steps) + 1
+    rk = opts.get("reference", {})
+    kind, ref = sample_reference(rng, n, spec.control_dt_s, lo, hi, 0.0 if force else x0, spec.reference,
+                                 rk.get("kind"))
+    if "values" in rk:
+        v = rk["values"][:n]
+        ref = np.concatenate([v, np.full(n - v.size, v[-1])])
+        kind = "custom"
+    noise = rng.standard_normal((spec.program_steps + 1, 5)) * sensor.noise_std()
+    return EpisodeDraw(params, sensor, float(x0), kind, ref, noise)
+
+
+def next_program(spec: TaskSpec, rng: np.random.Generator, last_ref: float, sensor: SensorModel):
+    """Reference and noise for the next program of a long episode (continues at last_ref)."""
+    lo, hi = spec.ref_range
+    n = spec.program_steps + max(spec.preview_steps) + 1
+    _, ref = sample_reference(rng, n, spec.control_dt_s, lo, hi, last_ref, spec.reference)
+    return ref, rng.standard_normal((spec.program_steps + 1, 5)) * sensor.noise_std()
+
+
+class Batch:
+    """Kernel arrays of N actuators plus the env bookkeeping (rows are episodes)."""
+
+    def __init__(self, spec: TaskSpec, n: int, hist_rows: int):
+        self.spec = spec
+        self.n = n
+        fields_ = spec.obs_fields()
+        sel, inv, self.layout, self.scale = [], [], {}, {}
+        for key, idx, sc in fields_:
+            self.layout[key] = slice(len(sel), len(sel) + len(idx))
+            self.scale[key] = float(sc)
+            sel += idx
+            inv += [1.0 / sc] * len(idx)
+        self.sel = np.array(sel, dtype=np.int64)
+        self.inv = np.array(inv)
+        self.nobs = len(sel)
+        self.offsets = np.array(spec.preview_steps, dtype=np.int64)
+        self.cfg = spec.cfg_array()
+        self.n_sub = spec.n_substeps
+        self.h = float(spec.sim_dt_s)
+        nq = len(spec.privileged_names()) if spec.include_privileged else 0
+        w = spec.program_steps + max(spec.preview_steps) + 1
+        self.states = np.zeros((n, L.NS))
+        self.hists = np.zeros((n, hist_rows, L.NHIST))
+        self.prms = np.zeros((n, L.NP))
+        self.currents = np.zeros((n, 2))
+        self.f_ext = np.zeros(n)
+        self.diags = np.zeros((n, L.ND))
+        self.ring = np.zeros((n, spec.max_latency + 2, 2))
+        self.ints = np.zeros((n, K.NI), dtype=np.int64)
+        self.envf = np.zeros((n, K.NF0 + nq))
+        self.refs = np.zeros((n, w))
+        self.noise = np.zeros((n, spec.program_steps + 1, 5))
+        self.obs = np.zeros((n, self.nobs), dtype=np.float32)
+        self.out = np.zeros((n, K.NO))
+        self.params: list[ActuatorParams | None] = [None] * n
+        self.sensors: list[SensorModel | None] = [None] * n
+
+    def write(self, i: int, ep: EpisodeDraw) -> None:
+        """Start episode ``ep`` in row i and observe it."""
+        from ..integrator import advance
+
+        spec = self.spec
+        self.states[i] = initial_state(ep.params, x0_m=ep.x0_m)
+        self.hists[i] = 0.0
+        self.prms[i] = ep.params.pack()
+        self.currents[i] = 0.0
+        self.ring[i] = 0.0
+        self.ints[i] = (0, 0, ep.sensor.latency_steps)
+        self.envf[i] = 0.0
+        if spec.include_privileged:
+            vals = [getattr(ep.params, nm) for nm in spec.privileged_names()[:-1]]
+            self.envf[i, K.NF0:] = vals + [ep.sensor.latency_steps * spec.control_dt_s]
+        self.refs[i] = ep.ref
+        self.noise[i] = ep.noise
+        self.params[i], self.sensors[i] = ep.params, ep.sensor
+        # a zero-length advance evaluates the diagnostics (contact force) of the start state
+        advance(self.states[i], self.hists[i], self.prms[i], 0.0, 0.0, 0.0, self.h, 0, self.diags[i])
+        self.post(0, i)
+
+    def post(self, step: int, i: int | None = None) -> None:
+        s = slice(None) if i is None else slice(i, i + 1)
+        K.post_step(self.states[s], self.diags[s], self.currents[s], self.refs[s], self.noise[s], self.ring[s],
+                    self.ints[s], self.envf[s], self.offsets, self.sel, self.inv, self.cfg, step, self.obs[s],
+                    self.out[s])
+
+    def roll_program(self, i: int, rng: np.random.Generator) -> None:
+        """Row i finished its reference program: draw the next one (long episodes only)."""
+        c = self.spec.program_steps
+        ref, noise = next_program(self.spec, rng, float(self.refs[i, c]), self.sensors[i])
+        self.refs[i], self.noise[i] = ref, noise
+        self.ints[i, K.I_K] = 0
