@@ -1,0 +1,1 @@
+"""The paper's simulations (a)-(l): figure extraction, calibration and reproduction scripts."""

@@ -1,0 +1,136 @@
+"""Calibrate the unknown parameters so that simulations (a)-(l) reproduce the seed's figures.
+
+    python experiments/calibrate.py [--maxiter 50] [--popsize 7] [--seed 2] [--out runs/calibration]
+
+Differential evolution (scipy, one worker, seeded, fixed number of generations, so the
+result is reproducible and bounded: about 7,000 evaluations of (a)-(l), ~15 min on one
+core) over the ranges of :mod:`experiments.space`, minimizing the weighted sum of squared
+normalized distances of :mod:`experiments.figures`. Every evaluation is archived, and the
+archive gives the trade-off evidence: for each pair of figure groups, the best both-at-once
+distance any evaluated set reached (``tradeoff.md``). Then it rewrites
+``pneumatic_gym/data/paper_preset.json`` with the best set, every field's source and note,
+and the per-figure report under "calibration".
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+if __package__ in (None, ""):  # run as a file: the repo root holds the `experiments` package
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import numpy as np
+from scipy.optimize import differential_evolution
+
+import pneumatic_gym as pg
+from experiments import figures as F
+from experiments import preset_io
+from experiments import space as S
+from experiments import tradeoff as T
+
+
+class Evaluator:
+    """Objective on the unit cube that archives every evaluation's figure distances."""
+
+    def __init__(self):
+        self.u: list[np.ndarray] = []
+        self.dist: list[np.ndarray] = []
+        self.obj: list[float] = []
+
+    def rows(self, u: np.ndarray) -> tuple[pg.ActuatorParams, list[dict], float]:
+        params = S.to_params(S.from_unit(u))
+        trajs = F.run_paper(params)
+        rows = F.evaluate(trajs, 0.5 * params.stroke_m)
+        faults = sum(tr.fault != 0 for tr in trajs.values())
+        return params, rows, F.objective(rows) + 100.0 * faults
+
+    def __call__(self, u: np.ndarray) -> float:
+        _, rows, obj = self.rows(u)
+        self.u.append(np.array(u))
+        self.dist.append(np.array([r["distance"] for r in rows]))
+        self.obj.append(obj)
+        return obj
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--maxiter", type=int, default=50, help="DE generations")
+    ap.add_argument("--popsize", type=int, default=7, help="DE population per parameter")
+    ap.add_argument("--seed", type=int, default=2)
+    ap.add_argument("--out", type=Path, default=Path("runs/calibration"))
+    ap.add_argument("--no-preset", action="store_true", help="do not rewrite paper_preset.json")
+    ap.add_argument("--report-only", action="store_true",
+                    help="skip the search: re-evaluate the best set of an existing archive in --out")
+    args = ap.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    if args.report_only:
+        return finish(args.out, write=not args.no_preset)
+    ev = Evaluator()
+    t0 = time.time()
+    gen = [0]
+
+    def progress(xk, convergence=0.0):
+        gen[0] += 1
+        print(f"gen {gen[0]:3d}  evals {len(ev.obj):5d}  best {min(ev.obj):8.3f}  {time.time() - t0:6.0f} s",
+              flush=True)
+
+    res = differential_evolution(
+        ev, bounds=[(0.0, 1.0)] * len(S.SPACE), seed=args.seed, maxiter=args.maxiter,
+        popsize=args.popsize, init="latinhypercube", mutation=(0.5, 1.0), recombination=0.7,
+        polish=False, tol=0.0, workers=1, updating="immediate", callback=progress)
+    meta = dict(method="scipy.optimize.differential_evolution", seed=args.seed, maxiter=args.maxiter,
+                popsize=args.popsize, evaluations=len(ev.obj), seconds=round(time.time() - t0, 1),
+                message=str(res.message))
+    np.savez(args.out / "archive.npz", u=np.array(ev.u), dist=np.array(ev.dist), obj=np.array(ev.obj),
+             keys=np.array([f.key for f in F.FIGURES]), names=np.array(S.NAMES))
+    (args.out / "meta.json").write_text(json.dumps(meta, indent=1))
+    return finish(args.out, write=not args.no_preset)
+
+
+def variant(params: pg.ActuatorParams, **changes) -> dict:
+    """Figures of the best set with ``changes``: evidence for the pipe questions."""
+    p = params.replace(**changes)
+    rows = F.evaluate(F.run_paper(p), 0.5 * p.stroke_m)
+    return dict(changes=changes, passed=sum(r["passed"] for r in rows), objective=round(F.objective(rows), 3),
+                figures={r["key"]: r["simulated"] for r in rows})
+
+
+def pipe_evidence(params: pg.ActuatorParams) -> dict:
+    """The tube's volume added to each dead volume (MODEL_NOTES s.2), and no pipe at all."""
+    v_tube = 0.25 * np.pi * params.tube_diameter_m ** 2 * params.tube_length_m
+    return dict(tube_volume_m3=float(v_tube), with_tube_volume=variant(params, tube_volume_in_chamber=1.0),
+                without_pipe=variant(params, tube_length_m=0.0))
+
+
+def finish(out: Path, write: bool = True) -> int:
+    """Re-evaluate the archive's best set with the current code, write report and preset."""
+    arc = np.load(out / "archive.npz")
+    meta = json.loads((out / "meta.json").read_text())
+    keys = [str(k) for k in arc["keys"]]
+    if keys != [f.key for f in F.FIGURES] or [str(n) for n in arc["names"]] != list(S.NAMES):
+        raise SystemExit("archive was made with other figures or parameters: rerun the calibration")
+    u_best = arc["u"][int(np.argmin(arc["obj"]))]
+    params, rows, obj = Evaluator().rows(u_best)
+    trade = T.tradeoff(arc["dist"], keys)
+    (out / "tradeoff.md").write_text(T.to_markdown(trade))
+    print(T.to_markdown(trade))
+    report = preset_io.calibration_report(rows, dict(meta, objective=round(obj, 4)), trade,
+                                          dict(pipe_evidence=pipe_evidence(params)))
+    (out / "report.json").write_text(json.dumps(report, indent=1))
+    for r in rows:
+        print(f"{r['key']:14s} {r['simulated']:12.4g}  target {r['target']:10.4g}  "
+              f"{'PASS' if r['passed'] else 'fail'}  d={r['distance']:.2f}")
+    for name in ("with_tube_volume", "without_pipe"):
+        e = report["pipe_evidence"][name]
+        print(f"{name}: {e['passed']} passed, objective {e['objective']}, "
+              f"p2 peak (h) {e['figures']['p2_peak_h'] / 1e6:.2f} MPa")
+    if write:
+        print(f"wrote {preset_io.write_preset(params, report)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
