@@ -10,6 +10,7 @@ import numpy as np
 from .. import layout as L
 
 HISTORY_S = 0.5
+ROD_LENGTH = 2.2  # drawn rod length in half-strokes: the tip always leaves the barrel
 
 
 class Trace:
@@ -29,8 +30,6 @@ class Trace:
 
 class Renderer:
     def __init__(self, spec, mode: str):
-        import matplotlib
-
         if mode == "rgb_array":
             from matplotlib.backends.backend_agg import FigureCanvasAgg
             from matplotlib.figure import Figure
@@ -40,8 +39,7 @@ class Renderer:
         else:
             import matplotlib.pyplot as plt
 
-            if matplotlib.get_backend().lower() == "agg":
-                raise RuntimeError("render_mode='human' needs an interactive matplotlib backend")
+            # on a non-interactive backend (headless, Agg) the window simply does not appear
             plt.ion()
             self.fig = plt.figure(figsize=(6.4, 4.8))
         self.mode = mode
@@ -58,14 +56,14 @@ class Renderer:
 
         h = self.half
         ax = self.ax_cyl = self.fig.add_axes([0.06, 0.62, 0.9, 0.33])
-        ax.set_xlim(-h * 1.15, h * 2.3)
+        ax.set_xlim(-h * 1.15, h * 3.4)
         ax.set_ylim(-1.6, 1.6)
         ax.set_axis_off()
         ax.add_patch(Rectangle((-h * 1.05, -1.05), 2.1 * h, 2.1, fill=False, lw=2))  # barrel
         self.ch1 = ax.add_patch(Rectangle((-h, -1), h, 2, color="C0"))
         self.ch2 = ax.add_patch(Rectangle((0, -1), h, 2, color="C0"))
         self.piston = ax.add_patch(Rectangle((-0.03 * h, -1), 0.06 * h, 2, color="0.2"))
-        self.rod = ax.add_patch(Rectangle((0, -0.25), 1.6 * h, 0.5, color="0.5"))
+        self.rod = ax.add_patch(Rectangle((0, -0.25), ROD_LENGTH * h, 0.5, color="0.5"))
         (self.ref_mark,) = ax.plot([0, 0], [-1.45, 1.45], "r-", lw=2)
         if self.force:
             self.wall = ax.add_patch(Rectangle((0, -1.5), 0.12 * h, 3.0, color="C2", alpha=0.6))
@@ -98,7 +96,7 @@ class Renderer:
         rows = trace.array()
         ref = rows[-1, 1]
         if self.force:
-            xc = params.contact_position_m + 1.6 * h  # wall sits at the rod tip's contact point
+            xc = params.contact_position_m + ROD_LENGTH * h  # wall sits at the rod tip's contact point
             self.wall.set_x(xc)
             self.ref_mark.set_xdata([xc, xc])
             y, r = rows[:, 2], rows[:, 1]
@@ -109,7 +107,7 @@ class Renderer:
         self.l_y.set_data(t, y)
         self.l_r.set_data(t, r)
         self.txt.set_text(f"p1 {state[L.P1] / 1e5:5.2f} bar   p2 {state[L.P2] / 1e5:5.2f} bar   "
-                          f"x {x * 1e3:6.1f} mm   v {state[L.V]:5.2f} m/s")
+                          f"x {x * 1e3:6.1f} mm   v {state[L.V]:5.2f} m/s   ref {ref:.4g}")
         self.fig.canvas.draw()
         if self.mode == "human":
             self.fig.canvas.flush_events()

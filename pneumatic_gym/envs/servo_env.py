@@ -177,8 +177,16 @@ class ServoPneumaticEnv(gym.Env):
         self._trace = None
 
     def _alloc(self, hist_rows: int) -> None:
-        b = self._b = Batch(self.spec_task, 1, hist_rows)
+        self._b = Batch(self.spec_task, 1, hist_rows)
+        self._bind()
+
+    def _bind(self) -> None:
+        """Cache the kernel argument views (rebuilt after unpickling: pickle copies views)."""
+        b = self._b
         self._row = (b.states[0], b.hists[0], b.prms[0])
+        self._pre = (b.ring, b.ints, b.currents, b.cfg)
+        self._cur, self._diag0 = b.currents[0], b.diags[0]
+        self._nprog = self.spec_task.program_steps
         self._post = (b.states, b.diags, b.currents, b.refs, b.noise, b.ring, b.ints, b.envf, b.offsets,
                       b.sel, b.inv, b.cfg)
 
@@ -215,12 +223,13 @@ class ServoPneumaticEnv(gym.Env):
         if a.shape != (2,):
             raise ValueError(f"action must have shape (2,), got {a.shape}")
         b = self._b
-        if K.pre_step(a.reshape(1, 2), b.ring, b.ints, b.currents, b.cfg) >= 0:
+        if K.pre_step(a.reshape(1, 2), *self._pre) >= 0:
             raise ValueError(f"action must be finite, got {action!r}")
         s, hh, p = self._row
-        advance(s, hh, p, b.currents[0, 0], b.currents[0, 1], 0.0, b.h, b.n_sub, b.diags[0])
+        i1, i2 = self._cur
+        advance(s, hh, p, i1, i2, 0.0, b.h, b.n_sub, self._diag0)
         K.post_step(*self._post, 1, b.obs, b.out)
-        if b.ints[0, K.I_K] >= self.spec_task.program_steps:
+        if b.ints[0, K.I_K] >= self._nprog:
             b.roll_program(0, self.np_random)
         v = b.out[0].tolist()
         if self._trace is not None:
@@ -259,4 +268,10 @@ class ServoPneumaticEnv(gym.Env):
     def __getstate__(self):
         d = self.__dict__.copy()
         d["_renderer"] = None  # matplotlib figures do not pickle; redrawn on demand
+        for k in ("_row", "_pre", "_cur", "_diag0", "_post"):
+            d.pop(k, None)
         return d
+
+    def __setstate__(self, d):
+        self.__dict__.update(d)
+        self._bind()
