@@ -28,37 +28,62 @@ def _actions(n, shape, seed=0):
     return (0.6 * np.sin(2 * np.pi * f * t + ph)).astype(np.float32)
 
 
+_clock = time.perf_counter
+
+
 def bench_kernel(env, acts):
     u = env.unwrapped
     b = u._b
     s, h, p = b.states[0].copy(), b.hists[0].copy(), b.prms[0].copy()
     d = np.zeros(L.ND)
     imax = u.spec_task.max_current_a
-    t0 = time.perf_counter()
+    t0 = _clock()
     for a in acts:
         advance(s, h, p, float(a[0]) * imax, float(a[1]) * imax, 0.0, b.h, b.n_sub, d)
-    return len(acts) / (time.perf_counter() - t0)
+    return len(acts) / (_clock() - t0)
+
+
+def bench_overhead(env_id, acts):
+    """The env with the physics kernel swapped for a no-op jitted function of the same
+    signature: what the env itself costs per step (dispatch included)."""
+    import numba
+
+    from pneumatic_gym.envs import servo_env
+
+    @numba.njit
+    def _noop(state, hist, prm, i1, i2, f_ext, h, n_sub, diag):
+        state[L.HEAD] = state[L.HEAD]
+
+    real = servo_env.advance
+    servo_env.advance = _noop
+    try:
+        env = gym.make(env_id)
+        rate = bench_env(env, acts[:2000])  # compile
+        rate = bench_env(env, acts)
+    finally:
+        servo_env.advance = real
+    return rate
 
 
 def bench_env(env, acts):
     env.reset(seed=0)
-    t0 = time.perf_counter()
+    t0 = _clock()
     for a in acts:
         _, _, term, trunc, _ = env.step(a)
         if term or trunc:
             env.reset()
-    return len(acts) / (time.perf_counter() - t0)
+    return len(acts) / (_clock() - t0)
 
 
-def bench_vec(task, n_envs, steps):
-    env = gym.make_vec(f"ServoPneumatic{'Force' if task == 'force' else ''}-v0", num_envs=n_envs)
+def bench_vec(task, n_envs, steps, parallel=None):
+    env = gym.make_vec(f"ServoPneumatic{'Force' if task == 'force' else ''}-v0", num_envs=n_envs, parallel=parallel)
     env.reset(seed=0)
     acts = _actions(steps, (n_envs, 2))
     env.step(acts[0])
-    t0 = time.perf_counter()
+    t0 = _clock()
     for a in acts:
         env.step(a)
-    rate = steps * n_envs / (time.perf_counter() - t0)
+    rate = steps * n_envs / (_clock() - t0)
     env.close()
     return rate
 
@@ -69,7 +94,11 @@ def main():
     ap.add_argument("--num-envs", type=int, default=256)
     ap.add_argument("--vec-steps", type=int, default=200)
     ap.add_argument("--task", default="position")
+    ap.add_argument("--cpu-time", action="store_true",
+                    help="time with process_time (robust on a shared machine; sums threads for the batch)")
     a = ap.parse_args()
+    global _clock
+    _clock = time.process_time if a.cpu_time else time.perf_counter
     env_id = "ServoPneumaticForce-v0" if a.task == "force" else "ServoPneumatic-v0"
     env = gym.make(env_id)
     env.reset(seed=0)
@@ -78,11 +107,15 @@ def main():
     k = bench_kernel(env, acts)
     s = bench_env(env, acts)
     r = bench_env(env.unwrapped, acts)
+    o = bench_overhead(env_id, acts)
+    print(f"clock: {'process_time (CPU s)' if a.cpu_time else 'perf_counter (wall s)'}")
     print(f"kernel only (advance, 1 ms, n_sub={env.unwrapped.n_substeps}): {k:10.0f} steps/s  ({1e6 / k:.2f} us/step)")
     print(f"gym.make single env:                    {s:10.0f} steps/s  (overhead {1e6 / s - 1e6 / k:.2f} us/step)")
     print(f"unwrapped single env:                   {r:10.0f} steps/s  (overhead {1e6 / r - 1e6 / k:.2f} us/step)")
-    v = bench_vec(a.task, a.num_envs, a.vec_steps)
-    print(f"make_vec N={a.num_envs}:                       {v:10.0f} env-steps/s ({1e6 / v:.2f} us/env-step)")
+    print(f"env with a no-op kernel:                {o:10.0f} steps/s  (pure env overhead {1e6 / o:.2f} us/step)")
+    for par in (False, True):
+        v = bench_vec(a.task, a.num_envs, a.vec_steps, par)
+        print(f"make_vec N={a.num_envs} {'parallel' if par else 'serial  '}:            {v:10.0f} env-steps/s ({1e6 / v:.2f} us/env-step)")
     for other in ("InvertedPendulum-v5",):
         try:
             e = gym.make(other)
@@ -90,12 +123,12 @@ def main():
             print(f"{other}: not available ({type(exc).__name__})")
             continue
         e.reset(seed=0)
-        t0 = time.perf_counter()
+        t0 = _clock()
         for _ in range(a.steps):
             _, _, te, tr, _ = e.step(e.action_space.sample())
             if te or tr:
                 e.reset()
-        print(f"{other}: {a.steps / (time.perf_counter() - t0):10.0f} steps/s")
+        print(f"{other}: {a.steps / (_clock() - t0):10.0f} steps/s")
 
 
 if __name__ == "__main__":
