@@ -157,7 +157,8 @@ class PIDPolicy:
         if gains is None:
             gains = load_gains(env_id)
         task_key = "force" if "Force" in env_id else "x"
-        i_max = float(getattr(u, "max_current_a", DEFAULT_MAX_CURRENT_A))
+        task = getattr(u, "spec_task", None)
+        i_max = float(getattr(task, "max_current_a", DEFAULT_MAX_CURRENT_A))
         db = deadband_current_a(u.nominal_params) / i_max if use_deadband else 0.0
         return cls(gains, dict(u.obs_layout), dict(u.obs_scale), task_key, float(u.control_dt_s), db)
 

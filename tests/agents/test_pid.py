@@ -98,3 +98,26 @@ def test_predict_single_and_batched():
         acts2, _ = pol.predict(obs, episode_start=np.array([False, True, False]))
     # env 1 was reset every step: no integral; env 0 integrated
     assert acts2[1, 0] == pytest.approx(-0.1) and acts2[0, 0] > 0.1
+
+
+def test_tuned_pid_holds_a_step_on_the_nominal_plant():
+    import gymnasium as gym
+
+    import pneumatic_gym  # noqa: F401
+
+    env = gym.make("ServoPneumatic-v0", randomize=False)
+    pol = PIDPolicy.from_env(env)
+    p = env.unwrapped.nominal_params
+    assert pol.pid.deadband == pytest.approx(deadband_current_a(p) / 0.5)
+    obs, _ = env.reset(seed=0, options={"x0_m": 0.0, "reference": {"values": np.full(2100, 0.02)}})
+    start = True
+    for _ in range(600):
+        act, _ = pol.predict(obs, episode_start=np.array([start]))
+        start = False
+        obs, _, term, _, info = env.step(act)
+        assert not term
+    assert abs(info["x_m"] - 0.02) < 1e-3  # within 1 mm after 0.6 s
+    # a new episode resets the controller: the first action again sees no integral
+    obs, _ = env.reset(seed=0, options={"x0_m": 0.0, "reference": {"values": np.full(2100, 0.0)}})
+    act, _ = pol.predict(obs, episode_start=np.array([True]))
+    assert act == pytest.approx(np.zeros(2), abs=1e-6)

@@ -1,0 +1,200 @@
+"""SB3 training on the native batched env: run folders, atomic checkpoints, resume.
+
+A run folder ``runs/<name>/`` holds
+
+| file                      | what                                                         |
+|---------------------------|--------------------------------------------------------------|
+| config.yaml               | the resolved config: CLI args, hyperparameters, versions      |
+| model.zip, vecnormalize.pkl | final model and its observation normalizer                  |
+| best_model.zip, best_vecnormalize.pkl | the best model of the periodic evaluations       |
+| checkpoints/last*.{zip,pkl}, checkpoints/state.json | newest checkpoint (resume point)   |
+| evaluations.csv, tb/      | periodic evaluation results, TensorBoard logs               |
+
+Every file is written to a temporary name and moved with ``os.replace``, so a run killed at
+any moment leaves either the previous or the new file, never half of one.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import os
+import platform
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from .config import algo_class, algo_kwargs
+
+CHECKPOINT_DIR = "checkpoints"
+STATE_FILE = "state.json"
+
+
+def make_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict | None = None):
+    """SB3 VecEnv over the package's native batched env (one numba call per batch step)."""
+    import pneumatic_gym  # noqa: F401  (registers the ids)
+    from pneumatic_gym.envs.sb3 import SB3VecEnv
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    venv = SB3VecEnv(env_id, num_envs=n_envs, **(env_kwargs or {}))
+    venv.seed(seed)  # sub-env i gets seed + i at the first reset
+    return VecMonitor(venv)  # episode returns/lengths for the logs and evaluate_policy
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def atomic_save(obj, path: Path) -> None:
+    """``obj.save`` (SB3 model or VecNormalize) to ``path`` atomically."""
+    tmp = path.with_name(f".tmp-{path.name}")  # keeps the suffix, so SB3 adds none
+    obj.save(str(tmp))
+    os.replace(tmp, path)
+
+
+def atomic_save_replay_buffer(model, path: Path) -> None:
+    tmp = path.with_name(f".tmp-{path.name}")
+    model.save_replay_buffer(str(tmp))
+    os.replace(tmp, path)
+
+
+def versions() -> dict[str, str]:
+    import gymnasium
+    import stable_baselines3
+    import torch
+
+    import pneumatic_gym
+
+    return {"python": platform.python_version(), "pneumatic_gym": pneumatic_gym.__version__,
+            "gymnasium": gymnasium.__version__, "stable_baselines3": stable_baselines3.__version__,
+            "torch": str(torch.__version__), "numpy": str(np.__version__)}
+
+
+def _callbacks(run: Path, eval_env, eval_freq: int, eval_episodes: int, checkpoint_freq: int, n_envs: int):
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.vec_env import sync_envs_normalization
+
+    class RunCallback(BaseCallback):
+        """Periodic evaluation (best model kept) and atomic checkpoints, in env steps."""
+
+        def __init__(self):
+            super().__init__()
+            self.best = -np.inf
+            self.last_eval = self.last_ckpt = 0
+
+        def _on_training_start(self):
+            self.last_eval = self.last_ckpt = self.num_timesteps
+            state = _read_state(run)
+            if state:
+                self.best = state.get("best_mean_reward", -np.inf)
+
+        def _on_step(self) -> bool:
+            if eval_freq and self.num_timesteps - self.last_eval >= eval_freq:
+                self.last_eval = self.num_timesteps
+                self._evaluate()
+            if checkpoint_freq and self.num_timesteps - self.last_ckpt >= checkpoint_freq:
+                self.last_ckpt = self.num_timesteps
+                save_checkpoint(run, self.model, self.best)
+            return True
+
+        def _evaluate(self):
+            sync_envs_normalization(self.training_env, eval_env)
+            mean, std = evaluate_policy(self.model, eval_env, n_eval_episodes=eval_episodes, deterministic=True)
+            self.logger.record("eval/mean_reward", mean)
+            path = run / "evaluations.csv"
+            new = not path.exists()
+            with path.open("a", newline="") as fh:
+                w = csv.writer(fh)
+                if new:
+                    w.writerow(["timesteps", "mean_reward", "std_reward", "wall_time_s"])
+                w.writerow([self.num_timesteps, f"{mean:.6g}", f"{std:.6g}", f"{time.time():.0f}"])
+            if mean > self.best:
+                self.best = mean
+                atomic_save(self.model, run / "best_model.zip")
+                atomic_save(self.training_env, run / "best_vecnormalize.pkl")
+
+    return RunCallback()
+
+
+def _read_state(run: Path) -> dict | None:
+    path = run / CHECKPOINT_DIR / STATE_FILE
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def save_checkpoint(run: Path, model, best: float) -> None:
+    """Model, normalizer (and SAC's replay buffer), then state.json last: state.json only
+    ever names a complete checkpoint."""
+    d = run / CHECKPOINT_DIR
+    d.mkdir(exist_ok=True)
+    atomic_save(model, d / "last.zip")
+    atomic_save(model.get_env(), d / "last_vecnormalize.pkl")
+    if hasattr(model, "replay_buffer") and model.replay_buffer is not None:
+        atomic_save_replay_buffer(model, d / "last_replay_buffer.pkl")
+    atomic_write_text(d / STATE_FILE, json.dumps({"num_timesteps": int(model.num_timesteps),
+                                                  "best_mean_reward": float(best),
+                                                  "time": time.strftime("%Y-%m-%dT%H:%M:%S")}))
+
+
+def train(cfg: dict[str, Any], run: Path, resume: bool = False, progress_bar: bool = True) -> Path:
+    """Train per the resolved config ``cfg`` (see train.py) into ``run``; returns model path."""
+    import torch
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    torch.set_num_threads(int(cfg["args"]["torch_threads"]))
+    args, hp = cfg["args"], cfg["hyperparams"]
+    algo = algo_class(args["algo"])
+    env_id, seed = args["env_id"], int(args["seed"])
+    run.mkdir(parents=True, exist_ok=True)
+    (run / "tb").mkdir(exist_ok=True)
+    venv = make_vec_env(env_id, hp["n_envs"], seed, hp.get("env_kwargs"))
+    eval_kwargs = {**(hp.get("env_kwargs") or {}), **(hp.get("eval_env_kwargs") or {})}
+    eval_env = make_vec_env(env_id, 1, seed + 10_000, eval_kwargs)  # its own seeds: unseen episodes
+    norm = dict(hp.get("normalize") or {})
+    state = _read_state(run) if resume else None
+    if state:
+        ck = run / CHECKPOINT_DIR
+        venv = VecNormalize.load(str(ck / "last_vecnormalize.pkl"), venv)
+        model = algo.load(str(ck / "last.zip"), env=venv, tensorboard_log=str(run / "tb"), device="cpu")
+        if (ck / "last_replay_buffer.pkl").exists():
+            model.load_replay_buffer(str(ck / "last_replay_buffer.pkl"))
+        done = int(state["num_timesteps"])
+    else:
+        venv = VecNormalize(venv, gamma=hp.get("gamma", 0.99), **norm)
+        model = algo(hp.get("policy", "MlpPolicy"), venv, seed=seed, verbose=0, device="cpu",
+                     tensorboard_log=str(run / "tb"), **algo_kwargs(hp))
+        done = 0
+    eval_env = VecNormalize(eval_env, training=False, norm_reward=False, norm_obs=norm.get("norm_obs", True))
+    remaining = int(hp["total_timesteps"]) - done
+    if remaining > 0:
+        cb = _callbacks(run, eval_env, int(args["eval_freq"]), int(args["eval_episodes"]),
+                        int(args["checkpoint_freq"]), hp["n_envs"])
+        model.learn(remaining, callback=cb, progress_bar=progress_bar, reset_num_timesteps=not state,
+                    tb_log_name="run")
+        save_checkpoint(run, model, cb.best)
+    atomic_save(model, run / "model.zip")
+    atomic_save(model.get_env(), run / "vecnormalize.pkl")
+    venv.close()
+    eval_env.close()
+    return run / "model.zip"
+
+
+def write_config(run: Path, cfg: dict[str, Any]) -> None:
+    run.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(run / "config.yaml", yaml.safe_dump(cfg, sort_keys=False))
+
+
+def read_config(run: Path) -> dict[str, Any]:
+    """The resolved config of a run folder, with a clear error when it is not one."""
+    path = Path(run) / "config.yaml"
+    if not path.exists():
+        raise FileNotFoundError(f"{run}: not a run folder (no config.yaml); train.py writes one")
+    cfg = yaml.safe_load(path.read_text())
+    for key in ("args", "hyperparams"):
+        if not isinstance(cfg, dict) or key not in cfg:
+            raise ValueError(f"{path}: missing section {key!r}; not written by train.py?")
+    return cfg

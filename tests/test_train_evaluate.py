@@ -1,0 +1,117 @@
+"""End-to-end smoke tests of train.py and evaluate.py with tiny budgets, in tmp_path only."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+import evaluate
+import train
+
+REPO = Path(__file__).resolve().parent.parent
+TINY = {
+    "ppo": {"n_envs": 2, "total_timesteps": 256, "policy": "MlpPolicy", "normalize": {"norm_obs": True, "norm_reward": True},
+            "env_kwargs": {"randomize": True}, "n_steps": 64, "batch_size": 64, "n_epochs": 1,
+            "policy_kwargs": {"net_arch": [16, 16], "activation_fn": "tanh"}},
+    "sac": {"n_envs": 2, "total_timesteps": 200, "policy": "MlpPolicy", "normalize": {"norm_obs": True, "norm_reward": False},
+            "env_kwargs": {"randomize": True}, "buffer_size": 1000, "batch_size": 32, "learning_starts": 50,
+            "policy_kwargs": {"net_arch": [16, 16]}},
+}
+FAST = ["--eval-freq", "128", "--eval-episodes", "1", "--checkpoint-freq", "128", "--progress-bar", "false"]
+
+
+def _configs(tmp_path, algo, env_id="ServoPneumatic-v0", **override):
+    d = tmp_path / "configs"
+    d.mkdir(exist_ok=True)
+    (d / f"{algo}.yml").write_text(yaml.safe_dump({env_id: {**TINY[algo], **override}}))
+    return d
+
+
+def test_train_resume_evaluate_ppo(tmp_path):
+    cfg = _configs(tmp_path, "ppo")
+    runs = tmp_path / "runs"
+    train.main(["--algo", "ppo", "--config-dir", str(cfg), "--runs-dir", str(runs), "--name", "smoke", *FAST])
+    run = runs / "smoke"
+    for f in ("config.yaml", "model.zip", "vecnormalize.pkl", "checkpoints/last.zip", "checkpoints/state.json",
+              "evaluations.csv", "best_model.zip"):
+        assert (run / f).exists(), f
+    assert any((run / "tb").rglob("events.out.tfevents*"))
+    resolved = yaml.safe_load((run / "config.yaml").read_text())
+    assert resolved["hyperparams"]["n_steps"] == 64 and resolved["args"]["algo"] == "ppo"
+    # resume (here: extend the finished run) continues the step count from the checkpoint
+    train.main(["--resume", str(run), "--total-timesteps", "384", *FAST])
+    assert json.loads((run / "checkpoints/state.json").read_text())["num_timesteps"] >= 384
+    out = tmp_path / "bench"
+    evaluate.main([str(run), "--out", str(out), "--n-per-kind", "1", "--n-random-plants", "0", "--n-steps", "60",
+                   "--progress-bar", "false"])
+    summary = json.loads((out / "summary.json").read_text())
+    assert set(summary["agents"]) == {"pid", "smoke"}
+    for agent in summary["agents"].values():
+        assert {"rmse", "itae", "air_consumption_kg"} <= set(agent)
+    assert (out / "scenarios.csv").exists() and (out / "comparison.png").exists()
+    assert list(out.glob("trace_*.png"))
+
+
+def test_train_sac_checkpoint_has_replay_buffer(tmp_path):
+    cfg = _configs(tmp_path, "sac")
+    runs = tmp_path / "runs"
+    train.main(["--algo", "sac", "--config-dir", str(cfg), "--runs-dir", str(runs), "--name", "sac", *FAST])
+    assert (runs / "sac/checkpoints/last_replay_buffer.pkl").exists()
+
+
+def test_evaluate_pid_alone_without_shipped_policy(tmp_path, capsys):
+    out = tmp_path / "bench"
+    evaluate.main(["--agents", "pid", "--env-id", "ServoPneumaticForce-v0", "--out", str(out), "--n-per-kind", "1",
+                   "--n-random-plants", "0", "--n-steps", "40", "--figures", "false", "--progress-bar", "false"])
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["env_id"] == "ServoPneumaticForce-v0" and list(summary["agents"]) == ["pid"]
+    assert "| pid |" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["--algo", "dqn"], "--algo"),
+    (["--env-id", "Nope-v0"], "--env-id"),
+    (["--eval-episodes", "0"], "--eval-episodes"),
+])
+def test_train_rejects_bad_args(argv, needle, capsys):
+    with pytest.raises(SystemExit):
+        train.main(argv)
+    assert needle in capsys.readouterr().err
+
+
+def test_train_rejects_bad_config_and_run_folder(tmp_path):
+    cfg = _configs(tmp_path, "ppo", n_stepz=8)
+    with pytest.raises(SystemExit, match="n_stepz"):
+        train.main(["--config-dir", str(cfg), "--runs-dir", str(tmp_path), *FAST])
+    cfg = _configs(tmp_path, "ppo", total_timesteps=-5)
+    with pytest.raises(SystemExit, match="total_timesteps"):
+        train.main(["--config-dir", str(cfg), "--runs-dir", str(tmp_path), *FAST])
+    with pytest.raises(SystemExit, match="not a run folder"):
+        train.main(["--resume", str(tmp_path)])
+    with pytest.raises(SystemExit, match="config.yaml"):
+        evaluate.main([str(tmp_path), "--out", str(tmp_path / "o")])
+
+
+@pytest.mark.slow
+def test_killed_run_resumes_from_checkpoint(tmp_path):
+    cfg = _configs(tmp_path, "ppo", total_timesteps=100_000)
+    runs = tmp_path / "runs"
+    cmd = [sys.executable, str(REPO / "train.py"), "--config-dir", str(cfg), "--runs-dir", str(runs), "--name", "k",
+           "--eval-freq", "0", "--checkpoint-freq", "256", "--progress-bar", "false"]
+    proc = subprocess.Popen(cmd, cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(REPO)})
+    state = runs / "k/checkpoints/state.json"
+    deadline = time.time() + 120
+    while not state.exists() and time.time() < deadline:
+        time.sleep(0.5)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    done = json.loads(state.read_text())["num_timesteps"]
+    assert 0 < done < 100_000 and not (runs / "k/model.zip").exists()
+    train.main(["--resume", str(runs / "k"), "--total-timesteps", str(done + 256), "--progress-bar", "false"])
+    assert json.loads(state.read_text())["num_timesteps"] == done + 256
+    assert (runs / "k/model.zip").exists()

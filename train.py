@@ -1,0 +1,116 @@
+"""Train PPO or SAC (Stable-Baselines3) on a pneumatic_gym task.
+
+    python train.py --algo ppo --env-id ServoPneumatic-v0 --name ppo_pos
+    python train.py --resume runs/ppo_pos          # continue a killed run from its checkpoint
+
+Hyperparameters come from configs/<algo>.yml (section = env id); the run folder
+runs/<name>/ receives the resolved config, checkpoints, TensorBoard logs, the model and its
+VecNormalize statistics. Library code: agents/training.py.
+"""
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Optional
+
+from agents import cli
+from agents.config import ALGOS, CONFIG_DIR, ConfigError, load_hyperparams, validate
+
+ENV_IDS = ("ServoPneumatic-v0", "ServoPneumaticForce-v0")
+
+
+@dataclass
+class Args:
+    """Train PPO or SAC on a pneumatic_gym task; writes runs/<name>/."""
+
+    algo: str = "ppo"
+    """RL algorithm: ppo or sac"""
+    env_id: str = "ServoPneumatic-v0"
+    """task: ServoPneumatic-v0 (position) or ServoPneumaticForce-v0 (force)"""
+    name: Optional[str] = None
+    """run folder name under --runs-dir (default <env>__<algo>__<seed>__<unix time>)"""
+    runs_dir: str = "runs"
+    """parent folder of run folders"""
+    resume: Optional[str] = None
+    """run folder to continue from its last checkpoint (its saved config is used)"""
+    seed: int = 1
+    """seed of the training envs, the networks and the evaluation envs (+10000)"""
+    total_timesteps: Optional[int] = None
+    """override of the config's total_timesteps [env steps, summed over envs]"""
+    n_envs: Optional[int] = None
+    """override of the config's n_envs"""
+    config_dir: Optional[str] = None
+    """folder with <algo>.yml hyperparameter files (default: the repo's configs/)"""
+    eval_freq: int = 50_000
+    """periodic evaluation every this many env steps (0 = never)"""
+    eval_episodes: int = 4
+    """episodes per periodic evaluation"""
+    checkpoint_freq: int = 50_000
+    """atomic checkpoint every this many env steps (0 = only at the end)"""
+    torch_threads: int = 1
+    """torch CPU threads (1: the env batch is the parallel part)"""
+    progress_bar: bool = True
+    """show a progress bar"""
+
+    def __post_init__(self):
+        if self.algo not in ALGOS:
+            raise ValueError(f"--algo {self.algo!r}: valid {list(ALGOS)}")
+        if self.env_id not in ENV_IDS:
+            raise ValueError(f"--env-id {self.env_id!r}: valid {list(ENV_IDS)}")
+        for key in ("eval_freq", "checkpoint_freq"):
+            if getattr(self, key) < 0:
+                raise ValueError(f"--{key.replace('_', '-')} = {getattr(self, key)}: must be >= 0")
+        for key in ("eval_episodes", "torch_threads"):
+            if getattr(self, key) < 1:
+                raise ValueError(f"--{key.replace('_', '-')} = {getattr(self, key)}: must be >= 1")
+        for key in ("total_timesteps", "n_envs"):
+            v = getattr(self, key)
+            if v is not None and v < 1:
+                raise ValueError(f"--{key.replace('_', '-')} = {v}: must be >= 1")
+        if self.name is not None and (not self.name or os.sep in self.name or self.name.startswith(".")):
+            raise ValueError(f"--name {self.name!r}: must be a plain folder name")
+
+
+def resolve(args: Args) -> tuple[dict, Path, bool]:
+    """(resolved config, run folder, resuming?)."""
+    from agents.training import read_config, versions
+
+    if args.resume:
+        run = Path(args.resume)
+        cfg = read_config(run)
+        if args.total_timesteps is not None:  # allow extending a finished run
+            cfg["hyperparams"]["total_timesteps"] = args.total_timesteps
+        return cfg, run, True
+    hp = load_hyperparams(args.algo, args.env_id, args.config_dir or CONFIG_DIR)
+    for key in ("total_timesteps", "n_envs"):
+        if getattr(args, key) is not None:
+            hp[key] = getattr(args, key)
+    validate(hp, args.algo, where="CLI overrides")
+    name = args.name or f"{args.env_id}__{args.algo}__{args.seed}__{int(time.time())}"
+    run = Path(args.runs_dir) / name
+    if (run / "config.yaml").exists():
+        raise FileExistsError(f"{run} exists; pass --resume {run} to continue it or choose another --name")
+    cfg = {"args": {**asdict(args), "name": name}, "hyperparams": hp, "versions": versions(),
+           "created": time.strftime("%Y-%m-%dT%H:%M:%S")}
+    return cfg, run, False
+
+
+def main(argv=None) -> Path:
+    args = cli.parse(Args, argv, description=__doc__)
+    from agents.training import train, write_config
+
+    try:
+        cfg, run, resuming = resolve(args)
+    except (ConfigError, FileNotFoundError, FileExistsError, ValueError) as exc:
+        raise SystemExit(f"train.py: error: {exc}")
+    if not resuming:
+        write_config(run, cfg)
+    path = train(cfg, run, resume=resuming, progress_bar=cfg["args"]["progress_bar"] and args.progress_bar)
+    print(f"model: {path}\nnormalizer: {run / 'vecnormalize.pkl'}\nconfig: {run / 'config.yaml'}")
+    return path
+
+
+if __name__ == "__main__":
+    main()
