@@ -38,7 +38,8 @@ def make_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict | None = 
     from pneumatic_gym.envs.sb3 import SB3VecEnv
     from stable_baselines3.common.vec_env import VecMonitor
 
-    venv = SB3VecEnv(env_id, num_envs=n_envs, **(env_kwargs or {}))
+    kw = {"parallel": False, **(env_kwargs or {})}  # one core: numba's parallel launch costs more than it saves
+    venv = SB3VecEnv(env_id, num_envs=n_envs, **kw)
     venv.seed(seed)  # sub-env i gets seed + i at the first reset
     return VecMonitor(venv)  # episode returns/lengths for the logs and evaluate_policy
 

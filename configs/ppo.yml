@@ -2,15 +2,16 @@
 # total_timesteps, policy, normalize, env_kwargs, eval_env_kwargs; everything else goes to
 # stable_baselines3.PPO(...). Control step 1 ms: gamma 0.99 looks ~0.1 s ahead.
 ServoPneumatic-v0:
-  n_envs: 32
-  total_timesteps: 3_000_000
+  n_envs: 64  # serial batch kernel (agents/training.py): ~7k env steps/s with PPO on one core
+  total_timesteps: 4_000_000
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
-  env_kwargs: {randomize: true}
+  # air_weight 0.02: the PID's air rate (~2e-7 kg/step) costs 0.04/step, about a 5 mm error
+  env_kwargs: {randomize: true, air_weight: 0.02}
   eval_env_kwargs: {}
   learning_rate: 3.0e-4
   n_steps: 256
-  batch_size: 2048
+  batch_size: 4096
   n_epochs: 5
   gamma: 0.99
   gae_lambda: 0.95
