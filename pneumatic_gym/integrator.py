@@ -8,10 +8,11 @@ conductances of small chambers, inflow mixing) L-stable, so the step is set by a
 not stability: two right-hand-side evaluations per step. After each step the rod is
 projected onto its stroke (inelastic stop) and the spools onto their travel.
 
-The pipe delay needs the valve flows of the past: each actuator carries a ring buffer
-``hist[H, NHIST]`` of port flows, one sample per step, read with linear interpolation.
-Delays shorter than the stage offset use the newest sample (an O(h) approximation only
-for pipes shorter than about c h ~ 2 cm); length 0 bypasses the pipe exactly.
+The pipe delays the valve's opening by L_t/c: each actuator carries a ring buffer
+``hist[H, NHIST]`` of spool positions, one row per step, read with linear interpolation;
+within the current step (delays shorter than a stage offset) the spool is interpolated
+towards the stage's own value, so a vanishing delay tends continuously to no pipe, and
+length 0 bypasses the pipe exactly.
 """
 from __future__ import annotations
 
@@ -35,11 +36,15 @@ def history_length(delay_s: float, h_s: float) -> int:
 
 
 @njit
-def _lookup(hist, head, back, out):
-    """Port flows ``back`` steps (fractional, >= 0 after clamping) before sample ``head``."""
+def _lookup(hist, head, back, y_stage, stage_frac, out):
+    """Spool positions ``back`` steps (fractional) before row ``head`` (time t_n). A
+    negative ``back`` falls between t_n and the stage state ``y_stage`` at t_n + stage_frac h."""
     n = hist.shape[0]
-    if back < 0.0:
-        back = 0.0
+    if back <= 0.0:  # delay shorter than the stage offset
+        s = -back / stage_frac if stage_frac > 0.0 else 1.0
+        out[L.H_XS1] = (1.0 - s) * hist[head, L.H_XS1] + s * y_stage[L.XS1]
+        out[L.H_XS2] = (1.0 - s) * hist[head, L.H_XS2] + s * y_stage[L.XS2]
+        return
     j = int(back)
     frac = back - j
     if j + 1 >= n:  # buffer too short: cannot happen when sized by history_length
@@ -86,13 +91,16 @@ def _healthy(y) -> float:
 
 
 @njit
-def _ros2(y, f0, jac, prm, gc, i1, i2, f_ext, h, dl_b, piped, k1, f1, jtmp, y1, aux, yn):
+def _ros2(y, f0, jac, prm, gc, i1, i2, f_ext, h, frac, hist, head, back_b, piped, k1, f1, jtmp, y1, dl, aux, yn):
     """One ROS2 step of size h from y into yn, given f0 = f(y) and the Jacobian estimate
-    jac at y (both read only); dl_b: delayed port flows at the stage-2 time."""
+    jac at y (both read only); h = frac * h_grid; the stage-2 spool delay is ``back_b``
+    rows before ``head``."""
     for k in range(L.NY):
         k1[k] = f0[k] / (1.0 - GAMMA_W * h * jac[k])
         y1[k] = y[k] + h * k1[k]
-    rhs(y1, prm, gc, i1, i2, f_ext, dl_b, piped, f1, jtmp, aux)
+    if piped:
+        _lookup(hist, head, back_b, y1, frac, dl)
+    rhs(y1, prm, gc, i1, i2, f_ext, dl, piped, f1, jtmp, aux)
     for k in range(L.NY):
         k2 = (f1[k] - 2.0 * k1[k]) / (1.0 - GAMMA_W * h * jac[k])
         yn[k] = y[k] + h * (1.5 * k1[k] + 0.5 * k2)
@@ -112,10 +120,8 @@ def advance(state, hist, prm, i1, i2, f_ext, h, n_sub, diag):
     y = state[: L.NY]
     ws = np.empty((10, L.NY))  # one allocation for all stage vectors
     f0, jac, fm, jm, k1, f1, jtmp, y1, yn, ym = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6], ws[7], ws[8], ws[9]
-    wa = np.empty((2, L.ND + L.NHIST))
-    aux, aux2 = wa[0], wa[1]
-    wd = np.zeros((2, L.NHIST))
-    dl_a, dl_b = wd[0], wd[1]
+    aux = np.empty(L.ND)
+    dl = np.zeros(L.NHIST)
     gc = gas_constants(prm[L.K_GAMMA], prm[L.K_BLAM])
     n_hist = hist.shape[0]
     tau = delay(prm[L.K_LT], prm[L.K_R], prm[L.K_GAMMA], prm[L.K_TSUP])
@@ -124,17 +130,14 @@ def advance(state, hist, prm, i1, i2, f_ext, h, n_sub, diag):
     half = 0.5 * prm[L.K_STROKE]
     head = int(state[L.HEAD])
     for _ in range(n_sub):
-        # head holds t_{n-1}: stage 1 (t_n) looks back - 1 samples before it. After the
-        # push head holds t_n, and a stage at t_n + s h looks back - s samples before it.
-        if piped:
-            _lookup(hist, head, back - 1.0, dl_a)
-        rhs(y, prm, gc, i1, i2, f_ext, dl_a, piped, f0, jac, aux)
+        # store the spool positions of t_n; a stage at t_n + s h looks back - s rows
         head = (head + 1) % n_hist
-        for k in range(L.NHIST):
-            hist[head, k] = aux[L.ND + k]
+        hist[head, L.H_XS1] = y[L.XS1]
+        hist[head, L.H_XS2] = y[L.XS2]
         if piped:
-            _lookup(hist, head, back - 1.0, dl_b)
-        _ros2(y, f0, jac, prm, gc, i1, i2, f_ext, h, dl_b, piped, k1, f1, jtmp, y1, aux2, yn)
+            _lookup(hist, head, back, y, 1.0, dl)
+        rhs(y, prm, gc, i1, i2, f_ext, dl, piped, f0, jac, aux)
+        _ros2(y, f0, jac, prm, gc, i1, i2, f_ext, h, 1.0, hist, head, back - 1.0, piped, k1, f1, jtmp, y1, dl, aux, yn)
         x0 = y[L.X]
         x1 = yn[L.X]
         stop = 0.0
@@ -144,18 +147,16 @@ def advance(state, hist, prm, i1, i2, f_ext, h, n_sub, diag):
             stop = half
         if stop != 0.0:
             theta = min(max((stop - x0) / (x1 - x0), 1e-3), 1.0)
-            if piped:
-                _lookup(hist, head, back - theta, dl_b)
-            _ros2(y, f0, jac, prm, gc, i1, i2, f_ext, theta * h, dl_b, piped, k1, f1, jtmp, y1, aux2, ym)
+            _ros2(y, f0, jac, prm, gc, i1, i2, f_ext, theta * h, theta, hist, head, back - theta, piped, k1, f1, jtmp, y1, dl, aux, ym)
             ym[L.X] = stop  # inelastic impact exactly at the stop
             if (stop < 0.0 and ym[L.V] < 0.0) or (stop > 0.0 and ym[L.V] > 0.0):
                 ym[L.V] = 0.0
             if theta < 1.0:
+                # the remainder starts at t_n + theta h; its stage 2 is at t_n + h
                 if piped:
-                    _lookup(hist, head, back - theta, dl_a)
-                    _lookup(hist, head, back - 1.0, dl_b)
-                rhs(ym, prm, gc, i1, i2, f_ext, dl_a, piped, fm, jm, aux2)
-                _ros2(ym, fm, jm, prm, gc, i1, i2, f_ext, (1.0 - theta) * h, dl_b, piped, k1, f1, jtmp, y1, aux2, yn)
+                    _lookup(hist, head, back - theta, ym, theta, dl)
+                rhs(ym, prm, gc, i1, i2, f_ext, dl, piped, fm, jm, aux)
+                _ros2(ym, fm, jm, prm, gc, i1, i2, f_ext, (1.0 - theta) * h, 1.0, hist, head, back - 1.0, piped, k1, f1, jtmp, y1, dl, aux, yn)
             else:
                 yn[:] = ym
         _project(yn, prm)
@@ -165,9 +166,10 @@ def advance(state, hist, prm, i1, i2, f_ext, h, n_sub, diag):
             break
         y[:] = yn
     state[L.HEAD] = head
+    # diagnostics at the final time t_N = t_head + h
     if piped:
-        _lookup(hist, head, back - 1.0, dl_a)
-    rhs(y, prm, gc, i1, i2, f_ext, dl_a, piped, f0, jac, aux)
+        _lookup(hist, head, back - 1.0, y, 1.0, dl)
+    rhs(y, prm, gc, i1, i2, f_ext, dl, piped, f0, jac, aux, True)
     for k in range(L.ND):
         diag[k] = aux[k]
 

@@ -31,16 +31,14 @@ FAULT_NONE = 0.0
 FAULT_NONFINITE = 1.0  # a state became NaN/inf
 FAULT_PRESSURE = 2.0  # a pressure or temperature left its physical range
 
-# --- pipe history: float64[H, NHIST] per actuator ---------------------------------
-H_SUP1 = 0  # valve 1 supply-port flow into the pipe towards chamber 1 [kg/s]
-H_EXH1 = 1  # valve 1 exhaust-port flow towards chamber 1 [kg/s] (negative when venting)
-H_SUP2 = 2
-H_EXH2 = 3
-NHIST = 4
+# --- pipe history: float64[H, NHIST] per actuator, one row per integration step ---
+H_XS1 = 0  # valve 1 spool position [m] (the pipe delays the valve's opening)
+H_XS2 = 1  # valve 2 spool position [m]
+NHIST = 2
 
 # --- diagnostics written after each control interval, float64[ND] ----------------
 D_FRICTION = 0  # friction force F_f [N]
-D_VALVE1 = 1  # valve 1 mass flow at the valve, + into chamber [kg/s]
+D_VALVE1 = 1  # valve 1 flow at its current opening and the chamber pressure, + into chamber [kg/s]
 D_VALVE2 = 2
 D_CHAMBER1 = 3  # flow that reaches chamber 1 after the pipe (delayed, attenuated) [kg/s]
 D_CHAMBER2 = 4
@@ -48,7 +46,7 @@ D_LEAK12 = 5  # piston-seal leak from chamber 1 to chamber 2 [kg/s]
 D_LEAK2A = 6  # rod-seal leak from chamber 2 to ambient [kg/s]
 D_CONTACT = 7  # contact force of the compliant environment on the rod [N]
 D_ACCEL = 8  # rod acceleration [m/s^2]
-D_SUPPLY = 9  # mass flow drawn from the supply [kg/s]
+D_SUPPLY = 9  # mass flow drawn from the supply (= supply-port flow reaching the chambers) [kg/s]
 ND = 10
 
 # --- packed parameters, float64[NP] (order = ActuatorParams field order; a test ties them)

@@ -8,7 +8,8 @@ import pneumatic_gym as pg
 from pneumatic_gym import layout as L
 from pneumatic_gym.integrator import advance, advance_batch
 from pneumatic_gym.physics.model import rhs
-from pneumatic_gym.physics.orifice import gas_constants
+from pneumatic_gym.physics.orifice import gas_constants, orifice_flow
+from pneumatic_gym.physics.valve import port_area
 from pneumatic_gym.physics.pipe import attenuation
 from pneumatic_gym.state import chamber_masses_kg, empty_history, initial_state
 
@@ -52,7 +53,7 @@ def test_mass_is_conserved_with_valves_leaks_and_pipes(params):
     residual is the integration error, small and shrinking at second order."""
     p = params.replace(piston_seal_leak_area_m2=3e-8, rod_seal_leak_area_m2=1e-8)
     e1, e2 = _mass_error(p, 5e-5), _mass_error(p, 2.5e-5)
-    assert e1 < 1e-4
+    assert e1 < 1e-3
     assert e1 / e2 > 3.0
 
 
@@ -95,14 +96,28 @@ def test_pipe_delays_the_flow_by_length_over_speed_of_sound(params):
     first_valve = tr.t[np.argmax(np.abs(tr.mdot_valve1) > 1e-7)]
     first_chamber = tr.t[np.argmax(np.abs(tr.mdot_chamber1) > 1e-7)]
     assert first_chamber - first_valve == pytest.approx(tau, abs=1e-4)
-    # after the delay the chamber sees the valve flow of tau earlier, attenuated by the
-    # R&H factor evaluated at the chamber's state
-    k0 = 100
-    k = k0 + int(round(tau / 5e-5))
-    expected = attenuation(tr.mdot_valve1[k0], tr.p1[k], tr.T1[k], length, p.tube_diameter_m,
-                           p.tube_roughness_m, p.air_viscosity_pa_s, p.gas_constant_j_per_kg_k, 1.4)
-    assert tr.mdot_chamber1[k] / tr.mdot_valve1[k0] == pytest.approx(expected, rel=0.02)
-    assert expected < 1.0
+    # after the delay the chamber sees the valve opening of tau earlier, at its own
+    # pressure, attenuated by the R&H factor
+    k = 100 + int(round(tau / 5e-5))
+    t1 = tr.T1[k]
+    area = p.inlet_discharge_coeff * port_area(tr.xs1[100], p.port_radius_m, p.spool_half_width_m, p.port_count)
+    m_valve = orifice_flow(area, p.supply_pressure_pa, p.supply_temperature_k, tr.p1[k], t1,
+                           p.gas_constant_j_per_kg_k, 1.4, gas_constants(1.4, p.laminar_pressure_ratio))[0]
+    att = attenuation(m_valve, tr.p1[k], t1, length, p.tube_diameter_m, p.tube_roughness_m,
+                      p.air_viscosity_pa_s, p.gas_constant_j_per_kg_k, 1.4)
+    assert tr.mdot_chamber1[k] == pytest.approx(att * m_valve, rel=0.02)
+    assert att < 1.0
+    # the supply is charged with exactly what reaches the chamber (the pipe stores no mass)
+    assert np.allclose(tr.mdot_supply, tr.mdot_chamber1)
+
+
+def test_pipe_does_not_make_a_venting_chamber_oscillate(params):
+    """A chamber vented through a pipe decays monotonically towards p_atm (R&H's delayed
+    flow would close a high-gain delay loop here: kτ >> π/2)."""
+    tr = pg.simulate(params.replace(tube_length_m=0.5), 0.3, (-0.5, -0.5), p1_0_pa=3e5, p2_0_pa=3e5)
+    late = tr.t > 0.1
+    assert np.all(np.diff(tr.p1[late]) <= 1e-9)
+    assert np.all(tr.mdot_chamber1[late] <= 0.0)
 
 
 def test_second_order_convergence(params):

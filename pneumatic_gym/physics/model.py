@@ -29,15 +29,29 @@ def _accumulate(m: float, t_up: float, h_in: float, m_in: float, m_out: float) -
 
 
 @njit
-def rhs(y, prm, gc, i1, i2, f_ext, delayed, use_delayed, dy, jac, aux):
+def _valve_flows(xs, r_h, p_w, n_p, cd_in, cd_ex, p_sup, t_sup, p_atm, t_atm, p, t, gas_r, gamma, gc):
+    """(supply-port flow, exhaust-port flow [kg/s], + into the chamber; d(sum)/dp [kg/(s Pa)])
+    of a 3-way valve at spool position xs [m] serving a chamber at p [Pa], t [K]."""
+    if xs > 0.0:
+        m, _, dm = orifice_flow(cd_in * port_area(xs, r_h, p_w, n_p), p_sup, t_sup, p, t, gas_r, gamma, gc)
+        return m, 0.0, dm
+    if xs < 0.0:
+        m, _, dm = orifice_flow(cd_ex * port_area(xs, r_h, p_w, n_p), p_atm, t_atm, p, t, gas_r, gamma, gc)
+        return 0.0, m, dm
+    return 0.0, 0.0, 0.0
+
+
+@njit
+def rhs(y, prm, gc, i1, i2, f_ext, xs_delayed, use_delayed, dy, jac, aux, valve_diag=False):
     """Time derivative dy of the state y; writes dy[NY], jac[NY] (diagonal estimate), aux.
 
     y: float64[NY] state; prm: float64[NP] packed ActuatorParams; gc: flow constants of
     :func:`physics.orifice.gas_constants`; i1, i2: solenoid
-    currents [A]; f_ext: external force [N] (opposes +x); delayed: float64[NHIST] valve
-    port flows [kg/s] at t - L_t/c; use_delayed: False when the delayed time is not in the
-    history yet (delay shorter than the stage offset): the current flows are used.
-    aux: float64[ND + NHIST] diagnostics, then the current port flows for the history.
+    currents [A]; f_ext: external force [N] (opposes +x); xs_delayed: float64[NHIST] spool
+    positions [m] at t - L_t/c (the pipe delays the valve's opening); use_delayed: False
+    for a zero-length pipe (the current spool positions are used).
+    aux: float64[ND] diagnostics; valve_diag: also evaluate D_VALVE* at the current
+    spool positions (only for reporting: costs two orifice evaluations).
     """
     gas_r = prm[L.K_R]
     gamma = prm[L.K_GAMMA]
@@ -59,46 +73,40 @@ def rhs(y, prm, gc, i1, i2, f_ext, delayed, use_delayed, dy, jac, aux):
     mass = prm[L.K_MP] + prm[L.K_ML]
     stroke = prm[L.K_STROKE]
     half = 0.5 * stroke
-    length = prm[L.K_LT]
-    v_tube = prm[L.K_TUBEVOL] * 0.25 * math.pi * prm[L.K_DT] ** 2 * length
+    v_tube = prm[L.K_TUBEVOL] * 0.25 * math.pi * prm[L.K_DT] ** 2 * prm[L.K_LT]
     vol1, vol2, vdot1, vdot2 = volumes(x, v, a1, a2, stroke, prm[L.K_V01] + v_tube, prm[L.K_V02] + v_tube)
 
-    # valves: port flows at the valve, computed from the chamber pressure
+    # valves and pipes (Richer & Hurmuzlu delay L_t/c and attenuation). The chamber
+    # receives the flow of the valve opening of L_t/c ago, evaluated at today's chamber
+    # pressure and attenuated by the pipe. R&H delay the flow itself, computed from the
+    # pressure of L_t/c ago; with the small ø10 chambers that closes a delay loop of gain
+    # k*tau ~ 26 >> pi/2 (k = chamber conductance rate), a spurious limit cycle around
+    # p_atm. The two forms agree while the pressure changes little within L_t/c.
     r_h = prm[L.K_RH]
     p_w = prm[L.K_PW]
     n_p = prm[L.K_NPORT]
     cd_in = prm[L.K_CDIN]
     cd_ex = prm[L.K_CDEX]
-    xs1 = y[L.XS1]
-    xs2 = y[L.XS2]
-    a_sup1 = cd_in * port_area(xs1, r_h, p_w, n_p) if xs1 > 0.0 else 0.0
-    a_exh1 = cd_ex * port_area(xs1, r_h, p_w, n_p) if xs1 < 0.0 else 0.0
-    a_sup2 = cd_in * port_area(xs2, r_h, p_w, n_p) if xs2 > 0.0 else 0.0
-    a_exh2 = cd_ex * port_area(xs2, r_h, p_w, n_p) if xs2 < 0.0 else 0.0
-    sup1, _, dsup1 = orifice_flow(a_sup1, p_sup, t_sup, p1, t1, gas_r, gamma, gc)
-    exh1, _, dexh1 = orifice_flow(a_exh1, p_atm, t_atm, p1, t1, gas_r, gamma, gc)
-    sup2, _, dsup2 = orifice_flow(a_sup2, p_sup, t_sup, p2, t2, gas_r, gamma, gc)
-    exh2, _, dexh2 = orifice_flow(a_exh2, p_atm, t_atm, p2, t2, gas_r, gamma, gc)
-
-    # pipes: the chamber receives the delayed, attenuated valve flow
-    if length > 0.0 and use_delayed:
-        c_sup1, c_exh1 = delayed[L.H_SUP1], delayed[L.H_EXH1]
-        c_sup2, c_exh2 = delayed[L.H_SUP2], delayed[L.H_EXH2]
-        g1 = 0.0  # the delayed flow does not depend on today's chamber pressure
-        g2 = 0.0
+    length = prm[L.K_LT]
+    if use_delayed:
+        xo1 = xs_delayed[L.H_XS1]
+        xo2 = xs_delayed[L.H_XS2]
     else:
-        c_sup1, c_exh1, c_sup2, c_exh2 = sup1, exh1, sup2, exh2
-        g1 = dsup1 + dexh1
-        g2 = dsup2 + dexh2
+        xo1 = y[L.XS1]
+        xo2 = y[L.XS2]
+    sup1, exh1, g1 = _valve_flows(xo1, r_h, p_w, n_p, cd_in, cd_ex, p_sup, t_sup, p_atm, t_atm, p1, t1, gas_r, gamma, gc)
+    sup2, exh2, g2 = _valve_flows(xo2, r_h, p_w, n_p, cd_in, cd_ex, p_sup, t_sup, p_atm, t_atm, p2, t2, gas_r, gamma, gc)
     mu = prm[L.K_MU]
     d_t = prm[L.K_DT]
     e_r = prm[L.K_ER]
-    att1 = attenuation(c_sup1 + c_exh1, p1, t1, length, d_t, e_r, mu, gas_r, gamma)
-    att2 = attenuation(c_sup2 + c_exh2, p2, t2, length, d_t, e_r, mu, gas_r, gamma)
-    c_sup1 *= att1
-    c_exh1 *= att1
-    c_sup2 *= att2
-    c_exh2 *= att2
+    att1 = attenuation(sup1 + exh1, p1, t1, length, d_t, e_r, mu, gas_r, gamma)
+    att2 = attenuation(sup2 + exh2, p2, t2, length, d_t, e_r, mu, gas_r, gamma)
+    c_sup1 = att1 * sup1
+    c_exh1 = att1 * exh1
+    c_sup2 = att2 * sup2
+    c_exh2 = att2 * exh2
+    g1 *= att1
+    g2 *= att2
 
     # seal leakage: piston seal 1 -> 2, rod seal 2 -> ambient
     cdl = prm[L.K_CDL]
@@ -143,6 +151,8 @@ def rhs(y, prm, gc, i1, i2, f_ext, delayed, use_delayed, dy, jac, aux):
     k_s = prm[L.K_KS]
     k_sol = prm[L.K_KSOL]
     xs_max = prm[L.K_XSMAX]
+    xs1 = y[L.XS1]
+    xs2 = y[L.XS2]
     as1 = spool_acceleration(xs1, y[L.VS1], i1, m_s, c_s, k_s, k_sol)
     as2 = spool_acceleration(xs2, y[L.VS2], i2, m_s, c_s, k_s, k_sol)
     if (xs1 >= xs_max and as1 > 0.0) or (xs1 <= -xs_max and as1 < 0.0):
@@ -163,7 +173,7 @@ def rhs(y, prm, gc, i1, i2, f_ext, delayed, use_delayed, dy, jac, aux):
     dy[L.VS2] = as2
     dy[L.M1] = c_sup1 + c_exh1 - l12
     dy[L.M2] = c_sup2 + c_exh2 + l12 - l2a
-    dy[L.MAIR] = sup1 + sup2
+    dy[L.MAIR] = c_sup1 + c_sup2  # the pipe stores no mass: what is drawn arrives
 
     # diagonal Jacobian estimate (<= 0): stiff self-couplings only
     k1p = gamma * gas_r / vol1
@@ -188,16 +198,18 @@ def rhs(y, prm, gc, i1, i2, f_ext, delayed, use_delayed, dy, jac, aux):
     jac[L.MAIR] = 0.0
 
     aux[L.D_FRICTION] = f_f
-    aux[L.D_VALVE1] = sup1 + exh1
-    aux[L.D_VALVE2] = sup2 + exh2
     aux[L.D_CHAMBER1] = c_sup1 + c_exh1
     aux[L.D_CHAMBER2] = c_sup2 + c_exh2
     aux[L.D_LEAK12] = l12
     aux[L.D_LEAK2A] = l2a
     aux[L.D_CONTACT] = f_c
     aux[L.D_ACCEL] = acc
-    aux[L.D_SUPPLY] = sup1 + sup2
-    aux[L.ND + L.H_SUP1] = sup1
-    aux[L.ND + L.H_EXH1] = exh1
-    aux[L.ND + L.H_SUP2] = sup2
-    aux[L.ND + L.H_EXH2] = exh2
+    aux[L.D_SUPPLY] = c_sup1 + c_sup2
+    if valve_diag:
+        s1, e1, _ = _valve_flows(y[L.XS1], r_h, p_w, n_p, cd_in, cd_ex, p_sup, t_sup, p_atm, t_atm, p1, t1, gas_r, gamma, gc)
+        s2, e2, _ = _valve_flows(y[L.XS2], r_h, p_w, n_p, cd_in, cd_ex, p_sup, t_sup, p_atm, t_atm, p2, t2, gas_r, gamma, gc)
+        aux[L.D_VALVE1] = s1 + e1
+        aux[L.D_VALVE2] = s2 + e2
+    else:
+        aux[L.D_VALVE1] = sup1 + exh1
+        aux[L.D_VALVE2] = sup2 + exh2
