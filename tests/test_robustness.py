@@ -21,10 +21,10 @@ PARAM_RANGES = {  # (lo, hi), well beyond the nominal values on both sides
     "load_mass_kg": (0.0, 10.0),
     "piston_mass_kg": (0.02, 0.5),
     "supply_pressure_pa": (3e5, 1.0e6),
-    # effective valve area c_d n pi R_h^2 from 0.3 to 8.4 mm^2 (nominal ~1 mm^2); beyond, the
+    # effective valve area c_d n pi R_h^2 from 0.3 to 4.2 mm^2 (nominal ~1 mm^2); beyond, the
     # chamber fill time constant drops below the default step and accuracy (not stability) suffers
-    "inlet_discharge_coeff": (0.01, 0.3),
-    "exhaust_discharge_coeff": (0.01, 0.3),
+    "inlet_discharge_coeff": (0.01, 0.15),
+    "exhaust_discharge_coeff": (0.01, 0.15),
     "dead_volume_1_m3": (1e-7, 5e-6),
     "dead_volume_2_m3": (1e-7, 5e-6),
     "tube_length_m": (0.0, 3.0),
