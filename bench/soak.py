@@ -1,0 +1,102 @@
+"""Soak benchmark: many env steps across the randomization space under adversarial actions.
+
+Counts failures: integrator faults (terminated episodes), non-finite observations,
+non-positive pressures, and the rod outside its stroke. The goal is zero. Not a test.
+
+    python bench/soak.py --steps 10000000 --num-envs 256 [--widen 1.5] [--out results/soak]
+
+``--widen k`` stretches every scale range ``*U(a,b)`` of the randomization to
+``*U(a/k, b*k)`` to probe beyond the training distribution.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import pneumatic_gym  # noqa: F401  (registers the ids)
+from pneumatic_gym.envs.randomization import RandomizationRanges
+
+SCALED = ("bristle_stiffness_n_per_m", "bristle_damping_n_s_per_m", "viscous_friction_n_s_per_m",
+          "coulomb_friction_n", "static_friction_n", "stribeck_velocity_m_per_s", "inlet_discharge_coeff",
+          "exhaust_discharge_coeff", "dead_volume_1_m3", "dead_volume_2_m3", "tube_length_m")
+
+
+def widened(k: float) -> RandomizationRanges:
+    base = RandomizationRanges()
+    return dataclasses.replace(base, **{f: (getattr(base, f)[0] / k, getattr(base, f)[1] * k) for f in SCALED})
+
+
+def adversarial_actions(rng: np.random.Generator, n: int, step: int, modes: np.ndarray) -> np.ndarray:
+    """Per-env action programs: 0 bang-bang (random switching), 1 chattering at the control
+    rate, 2 long saturation into a stop, 3 uniform random, 4 antagonistic sweep."""
+    a = rng.uniform(-1, 1, (n, 2))
+    bang = np.sign(rng.uniform(-1, 1, (n, 1))) * np.array([1.0, -1.0])
+    chatter = (1.0 if step % 2 else -1.0) * np.array([[1.0, -1.0]])
+    sat = np.where(np.arange(n)[:, None] % 2 == 0, 1.0, -1.0) * np.array([1.0, -1.0])
+    sweep = np.sin(2 * np.pi * step / 500.0 + np.arange(n)[:, None]) * np.array([1.0, -1.0])
+    out = np.select([modes[:, None] == 0, modes[:, None] == 1, modes[:, None] == 2, modes[:, None] == 3],
+                    [np.repeat(bang, 1, axis=0), np.broadcast_to(chatter, (n, 2)), sat, a], sweep)
+    return out.astype(np.float32)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=10_000_000, help="total env steps (all sub-envs)")
+    ap.add_argument("--num-envs", type=int, default=256)
+    ap.add_argument("--task", choices=("position", "force"), default="position")
+    ap.add_argument("--widen", type=float, default=1.0, help="stretch scale ranges by this factor (>= 1)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", default="results/soak")
+    args = ap.parse_args()
+    if args.steps < 1 or args.num_envs < 1 or args.widen < 1.0:
+        raise SystemExit("soak.py: --steps and --num-envs must be >= 1 and --widen >= 1")
+    env_id = "ServoPneumatic-v0" if args.task == "position" else "ServoPneumaticForce-v0"
+    env = gym.make_vec(env_id, num_envs=args.num_envs, vectorization_mode="vector_entry_point",
+                       ranges=widened(args.widen))
+    obs, _ = env.reset(seed=args.seed)
+    rng = np.random.default_rng(args.seed)
+    n = args.num_envs
+    half = env.unwrapped.nominal_params.stroke_m / 2 if hasattr(env, "unwrapped") else None
+    modes = rng.integers(0, 5, n)
+    counts = dict(steps=0, episodes=0, faults=0, nonfinite_obs=0, nonpositive_pressure=0, outside_stroke=0)
+    p_min, worst = np.inf, []
+    t0 = time.perf_counter()
+    k = 0
+    while counts["steps"] < args.steps:
+        obs, rew, term, trunc, info = env.step(adversarial_actions(rng, n, k, modes))
+        k += 1
+        counts["steps"] += n
+        ended = term | trunc
+        counts["episodes"] += int(ended.sum())
+        counts["faults"] += int(term.sum())
+        counts["nonfinite_obs"] += int((~np.isfinite(obs)).any(axis=1).sum())
+        p = np.minimum(info["p1_pa"], info["p2_pa"])
+        p_min = min(p_min, float(p.min()))
+        counts["nonpositive_pressure"] += int((p <= 0).sum())
+        if half is not None:
+            counts["outside_stroke"] += int((np.abs(info["x_m"]) > half + 1e-12).sum())
+        if term.any() and len(worst) < 10:
+            worst += [{"step": k, "env": int(i), "fault": float(info["fault"][i])} for i in np.flatnonzero(term)]
+        if ended.any():
+            modes[ended] = rng.integers(0, 5, int(ended.sum()))
+    wall = time.perf_counter() - t0
+    failures = counts["faults"] + counts["nonfinite_obs"] + counts["nonpositive_pressure"] + counts["outside_stroke"]
+    report = dict(args=vars(args), **counts, failures=failures, min_pressure_pa=p_min, wall_s=wall,
+                  env_steps_per_s=counts["steps"] / wall, first_faults=worst)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / f"soak_{args.task}_w{args.widen:g}.json").write_text(json.dumps(report, indent=1))
+    print(f"| task | widen | env steps | episodes | failures | faults | min p [Pa] | env-steps/s |")
+    print(f"|---|---|---|---|---|---|---|---|")
+    print(f"| {args.task} | {args.widen:g} | {counts['steps']:,} | {counts['episodes']:,} | {failures} | "
+          f"{counts['faults']} | {p_min:.0f} | {counts['steps'] / wall:,.0f} |")
+
+
+if __name__ == "__main__":
+    main()
