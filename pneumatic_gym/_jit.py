@@ -135,6 +135,10 @@ JIT_OPTIONS = dict(cache=CACHING, nogil=True, error_model="numpy", fastmath=Fals
 njit = numba.njit(**JIT_OPTIONS)
 """Decorator for serial kernels."""
 
+njit_inline = numba.njit(inline="always", **JIT_OPTIONS)
+"""Decorator for small helpers of the integrator's step loop: inlined at numba-IR level,
+so their array arguments cost no (atomic) reference-count updates per call."""
+
 njit_parallel = numba.njit(parallel=True, **JIT_OPTIONS)
 """Decorator for kernels that use ``numba.prange``."""
 

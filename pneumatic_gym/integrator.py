@@ -13,6 +13,11 @@ The pipe delays the valve's opening by L_t/c: each actuator carries a ring buffe
 within the current step (delays shorter than a stage offset) the spool is interpolated
 towards the stage's own value, so a vanishing delay tends continuously to no pipe, and
 length 0 bypasses the pipe exactly.
+
+Speed: the per-call constants (geometry, gas and pipe factors) are computed once per call
+(:func:`physics.model.model_constants`); the hot helpers are inlined into the step loop
+and :func:`physics.model.rhs_fast` passes tuples, so numba does no (atomic) reference
+counting per stage; the rare impact step lives in its own, not inlined, function.
 """
 from __future__ import annotations
 
@@ -20,14 +25,16 @@ import math
 
 import numpy as np
 from numba import prange
+from numba.np.unsafe.ndarray import to_fixed_tuple
 
 from . import layout as L
-from ._jit import njit, njit_parallel
-from .physics.model import rhs
+from ._jit import njit, njit_inline, njit_parallel
+from .physics.model import model_constants, rhs_fast
 from .physics.orifice import gas_constants
 from .physics.pipe import delay
 
 GAMMA_W = 1.0 + 1.0 / math.sqrt(2.0)
+_NY, _NP, _NH = L.NY, L.NP, L.NHIST  # plain globals: numba sees literals
 
 
 def history_length(delay_s: float, h_s: float) -> int:
@@ -35,16 +42,15 @@ def history_length(delay_s: float, h_s: float) -> int:
     return int(math.ceil(delay_s / h_s)) + 3
 
 
-@njit
-def _lookup(hist, head, back, y_stage, stage_frac, out):
-    """Spool positions ``back`` steps (fractional) before row ``head`` (time t_n). A
-    negative ``back`` falls between t_n and the stage state ``y_stage`` at t_n + stage_frac h."""
+@njit_inline
+def _lookup(hist, head, back, xs1_stage, xs2_stage, stage_frac):
+    """Spool positions (xs1, xs2) ``back`` steps (fractional) before row ``head`` (time t_n).
+    A negative ``back`` falls between t_n and the stage's own spools at t_n + stage_frac h."""
     n = hist.shape[0]
     if back <= 0.0:  # delay shorter than the stage offset
         s = -back / stage_frac if stage_frac > 0.0 else 1.0
-        out[L.H_XS1] = (1.0 - s) * hist[head, L.H_XS1] + s * y_stage[L.XS1]
-        out[L.H_XS2] = (1.0 - s) * hist[head, L.H_XS2] + s * y_stage[L.XS2]
-        return
+        return ((1.0 - s) * hist[head, L.H_XS1] + s * xs1_stage,
+                (1.0 - s) * hist[head, L.H_XS2] + s * xs2_stage)
     j = int(back)
     frac = back - j
     if j + 1 >= n:  # buffer too short: cannot happen when sized by history_length
@@ -52,11 +58,11 @@ def _lookup(hist, head, back, y_stage, stage_frac, out):
         frac = 1.0
     i0 = (head - j) % n
     i1 = (head - j - 1) % n
-    for k in range(L.NHIST):
-        out[k] = (1.0 - frac) * hist[i0, k] + frac * hist[i1, k]
+    return ((1.0 - frac) * hist[i0, L.H_XS1] + frac * hist[i1, L.H_XS1],
+            (1.0 - frac) * hist[i0, L.H_XS2] + frac * hist[i1, L.H_XS2])
 
 
-@njit
+@njit_inline
 def _project(y, prm):
     """Inelastic hard stops for the rod, travel limits for the spools."""
     half = 0.5 * prm[L.K_STROKE]
@@ -80,27 +86,38 @@ def _project(y, prm):
                 y[iv] = 0.0
 
 
-@njit
+@njit_inline
 def _healthy(y) -> float:
+    s = 0.0
     for k in range(L.NY):
-        if not math.isfinite(y[k]):
-            return L.FAULT_NONFINITE
+        s += y[k]
+    if not math.isfinite(s):  # a NaN/inf anywhere propagates into the sum (|y| << 1e300)
+        return L.FAULT_NONFINITE
     if y[L.P1] <= 0.0 or y[L.P2] <= 0.0 or y[L.T1] <= 0.0 or y[L.T2] <= 0.0:
         return L.FAULT_PRESSURE
     return L.FAULT_NONE
 
 
-@njit
-def _ros2(y, f0, jac, prm, gc, i1, i2, f_ext, h, frac, hist, head, back_b, piped, k1, f1, jtmp, y1, dl, aux, yn):
+@njit_inline
+def _stage(y, prm, cst, gc, i1, i2, f_ext, dl, piped, f0, jac, valve_diag):
+    """f0, jac (arrays) = f(y), Jacobian estimate at y; dl: delayed spools (tuple); returns aux (tuple)."""
+    d, jc, aux = rhs_fast(to_fixed_tuple(y, _NY), prm, cst, gc, i1, i2, f_ext, dl, piped, valve_diag)
+    for k in range(L.NY):
+        f0[k] = d[k]
+        jac[k] = jc[k]
+    return aux
+
+
+@njit_inline
+def _ros2(y, f0, jac, prm, cst, gc, i1, i2, f_ext, h, frac, hist, head, back_b, piped, k1, y1, yn):
     """One ROS2 step of size h from y into yn, given f0 = f(y) and the Jacobian estimate
     jac at y (both read only); h = frac * h_grid; the stage-2 spool delay is ``back_b``
     rows before ``head``."""
     for k in range(L.NY):
         k1[k] = f0[k] / (1.0 - GAMMA_W * h * jac[k])
         y1[k] = y[k] + h * k1[k]
-    if piped:
-        _lookup(hist, head, back_b, y1, frac, dl)
-    rhs(y1, prm, gc, i1, i2, f_ext, dl, piped, f1, jtmp, aux)
+    dl = _lookup(hist, head, back_b, y1[L.XS1], y1[L.XS2], frac) if piped else (0.0, 0.0)
+    f1, _, _ = rhs_fast(to_fixed_tuple(y1, _NY), prm, cst, gc, i1, i2, f_ext, dl, piped, False)
     for k in range(L.NY):
         k2 = (f1[k] - 2.0 * k1[k]) / (1.0 - GAMMA_W * h * jac[k])
         yn[k] = y[k] + h * (1.5 * k1[k] + 0.5 * k2)
@@ -118,11 +135,11 @@ def advance(state, hist, prm, i1, i2, f_ext, h, n_sub, diag):
     if state[L.FAULT] != 0.0:
         return
     y = state[: L.NY]
-    ws = np.empty((10, L.NY))  # one allocation for all stage vectors
-    f0, jac, fm, jm, k1, f1, jtmp, y1, yn, ym = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6], ws[7], ws[8], ws[9]
-    aux = np.empty(L.ND)
-    dl = np.zeros(L.NHIST)
+    ws = np.empty((8, L.NY))  # one allocation for all stage vectors
+    f0, jac, fm, jm, k1, y1, yn, ym = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6], ws[7]
     gc = gas_constants(prm[L.K_GAMMA], prm[L.K_BLAM])
+    cst = model_constants(prm)
+    pt = to_fixed_tuple(prm, _NP)
     n_hist = hist.shape[0]
     tau = delay(prm[L.K_LT], prm[L.K_R], prm[L.K_GAMMA], prm[L.K_TSUP])
     piped = prm[L.K_LT] > 0.0
@@ -131,47 +148,64 @@ def advance(state, hist, prm, i1, i2, f_ext, h, n_sub, diag):
     head = int(state[L.HEAD])
     for _ in range(n_sub):
         # store the spool positions of t_n; a stage at t_n + s h looks back - s rows
-        head = (head + 1) % n_hist
+        head += 1
+        if head == n_hist:
+            head = 0
         hist[head, L.H_XS1] = y[L.XS1]
         hist[head, L.H_XS2] = y[L.XS2]
-        if piped:
-            _lookup(hist, head, back, y, 1.0, dl)
-        rhs(y, prm, gc, i1, i2, f_ext, dl, piped, f0, jac, aux)
-        _ros2(y, f0, jac, prm, gc, i1, i2, f_ext, h, 1.0, hist, head, back - 1.0, piped, k1, f1, jtmp, y1, dl, aux, yn)
+        # stage 1 and the ROS2 update written out here, not called: no array
+        # arguments in the hot loop, hence no reference counting (see module doc)
+        dl = _lookup(hist, head, back, y[L.XS1], y[L.XS2], 1.0) if piped else (0.0, 0.0)
+        d, jc, _ = rhs_fast(to_fixed_tuple(y, _NY), pt, cst, gc, i1, i2, f_ext, dl, piped, False)
+        for k in range(L.NY):
+            f0[k] = d[k]
+            jac[k] = jc[k]
+            k1[k] = d[k] / (1.0 - GAMMA_W * h * jc[k])
+            y1[k] = y[k] + h * k1[k]
+        dl = _lookup(hist, head, back - 1.0, y1[L.XS1], y1[L.XS2], 1.0) if piped else (0.0, 0.0)
+        f1, _, _ = rhs_fast(to_fixed_tuple(y1, _NY), pt, cst, gc, i1, i2, f_ext, dl, piped, False)
+        for k in range(L.NY):
+            k2 = (f1[k] - 2.0 * k1[k]) / (1.0 - GAMMA_W * h * jac[k])
+            yn[k] = y[k] + h * (1.5 * k1[k] + 0.5 * k2)
         x0 = y[L.X]
         x1 = yn[L.X]
-        stop = 0.0
-        if x1 < -half < x0:
-            stop = -half
-        elif x0 < half < x1:
-            stop = half
-        if stop != 0.0:
-            theta = min(max((stop - x0) / (x1 - x0), 1e-3), 1.0)
-            _ros2(y, f0, jac, prm, gc, i1, i2, f_ext, theta * h, theta, hist, head, back - theta, piped, k1, f1, jtmp, y1, dl, aux, ym)
-            ym[L.X] = stop  # inelastic impact exactly at the stop
-            if (stop < 0.0 and ym[L.V] < 0.0) or (stop > 0.0 and ym[L.V] > 0.0):
-                ym[L.V] = 0.0
-            if theta < 1.0:
-                # the remainder starts at t_n + theta h; its stage 2 is at t_n + h
-                if piped:
-                    _lookup(hist, head, back - theta, ym, theta, dl)
-                rhs(ym, prm, gc, i1, i2, f_ext, dl, piped, fm, jm, aux)
-                _ros2(ym, fm, jm, prm, gc, i1, i2, f_ext, (1.0 - theta) * h, 1.0, hist, head, back - 1.0, piped, k1, f1, jtmp, y1, dl, aux, yn)
-            else:
-                yn[:] = ym
+        if (x1 < -half < x0) or (x0 < half < x1):
+            _impact(y, f0, jac, pt, cst, gc, i1, i2, f_ext, h, hist, head, back, piped, half, fm, jm, k1, y1, yn, ym)
         _project(yn, prm)
         fault = _healthy(yn)
         if fault != 0.0:
             state[L.FAULT] = fault
             break
-        y[:] = yn
+        for k in range(L.NY):
+            y[k] = yn[k]
     state[L.HEAD] = head
     # diagnostics at the final time t_N = t_head + h
-    if piped:
-        _lookup(hist, head, back - 1.0, y, 1.0, dl)
-    rhs(y, prm, gc, i1, i2, f_ext, dl, piped, f0, jac, aux, True)
+    dl = _lookup(hist, head, back - 1.0, y[L.XS1], y[L.XS2], 1.0) if piped else (0.0, 0.0)
+    aux = _stage(y, pt, cst, gc, i1, i2, f_ext, dl, piped, f0, jac, True)
     for k in range(L.ND):
         diag[k] = aux[k]
+
+
+@njit
+def _impact(y, f0, jac, pt, cst, gc, i1, i2, f_ext, h, hist, head, back, piped, half, fm, jm, k1, y1, yn, ym):
+    """Redo the step y -> yn, in which the rod crosses a stop, as two partial steps that
+    meet at the impact (rare, so not inlined: keeps the compiled hot loop small)."""
+    x0 = y[L.X]
+    x1 = yn[L.X]
+    stop = -half if x1 < -half < x0 else half
+    theta = min(max((stop - x0) / (x1 - x0), 1e-3), 1.0)
+    _ros2(y, f0, jac, pt, cst, gc, i1, i2, f_ext, theta * h, theta, hist, head, back - theta, piped, k1, y1, ym)
+    ym[L.X] = stop  # inelastic impact exactly at the stop
+    if (stop < 0.0 and ym[L.V] < 0.0) or (stop > 0.0 and ym[L.V] > 0.0):
+        ym[L.V] = 0.0
+    if theta < 1.0:
+        # the remainder starts at t_n + theta h; its stage 2 is at t_n + h
+        dl = _lookup(hist, head, back - theta, ym[L.XS1], ym[L.XS2], theta) if piped else (0.0, 0.0)
+        _stage(ym, pt, cst, gc, i1, i2, f_ext, dl, piped, fm, jm, False)
+        _ros2(ym, fm, jm, pt, cst, gc, i1, i2, f_ext, (1.0 - theta) * h, 1.0, hist, head, back - 1.0, piped, k1, y1, yn)
+    else:
+        for k in range(L.NY):
+            yn[k] = ym[k]
 
 
 @njit

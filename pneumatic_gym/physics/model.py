@@ -5,19 +5,64 @@ side also returns a diagonal Jacobian estimate (the stiff self-couplings: bristl
 relaxation, orifice conductances, inflow mixing, spool and viscous damping) used by the
 W-method integrator; any estimate keeps that method second-order, so only its stability
 role matters.
+
+Speed: :func:`rhs_fast` is the kernel the integrator calls. It takes the state-independent
+quantities (areas, masses, gravity, sqrt(gamma/(R T)) of supply and ambient, pipe
+constants) from :func:`model_constants`, computed once per integrator call, evaluates
+each chamber's sqrt(gamma/(R T)) and speed of sound once, skips the pipe attenuation
+(an exp and a log) when nothing flows, and takes and returns tuples, not arrays: numba
+updates the atomic reference count of every array argument of a call it does not
+inline, which cost about a third of the run time. Every expression is the one of the
+component kernels, so the results are bitwise those of evaluating them directly.
 """
 from __future__ import annotations
 
 import math
 
+from numba.np.unsafe.ndarray import to_fixed_tuple
+
 from .. import layout as L
 from .._jit import njit
 from .chamber import chamber_rates, heat_flow, volumes
 from .friction import lugre
-from .orifice import orifice_flow
-from .pipe import attenuation
+from .orifice import orifice_flow_k
+from .pipe import attenuation_k, pipe_constants
 from .rod import acceleration, contact_force
 from .valve import port_area, spool_acceleration
+
+_NY, _NP, _NH, _ND = L.NY, L.NP, L.NHIST, L.ND  # plain globals: numba sees literals
+
+# --- model_constants() layout: a tuple of NC floats ------------------------------------
+C_A1 = 0  # cap-side area A1 [m^2]
+C_AR = 1  # rod area A_r [m^2]
+C_A2 = 2  # annulus area A2 [m^2]
+C_MASS = 3  # moving mass M [kg]
+C_V01 = 4  # dead volume 1, plus the tube's if counted [m^3]
+C_V02 = 5  # dead volume 2, plus the tube's if counted [m^3]
+C_FG = 6  # gravity force M g sin(phi) [N]
+C_KSUP = 7  # sqrt(gamma / (R T_sup)) [s/m]
+C_KATM = 8  # sqrt(gamma / (R T_atm)) [s/m]
+C_PIPE_AREA = 9  # tube cross-section [m^2]
+C_PIPE_RLAM = 10  # laminar tube resistance 32 mu / D^2 [Pa s/m^2]
+C_PIPE_ROUGH = 11  # Haaland roughness term (e_r / (3.7 D))^1.11 [-]
+C_PIPE_FHI = 12  # Haaland friction factor at the turbulent edge [-]
+C_GR = 13  # gamma R [J/(kg K)]
+NC = 14
+
+
+@njit
+def model_constants(prm) -> tuple:
+    """The state-independent quantities of :func:`rhs_fast` (``C_*`` order), same expressions."""
+    a1 = 0.25 * math.pi * prm[L.K_BORE] ** 2
+    a_r = 0.25 * math.pi * prm[L.K_ROD] ** 2
+    mass = prm[L.K_MP] + prm[L.K_ML]
+    v_tube = prm[L.K_TUBEVOL] * 0.25 * math.pi * prm[L.K_DT] ** 2 * prm[L.K_LT]
+    gamma = prm[L.K_GAMMA]
+    gas_r = prm[L.K_R]
+    area, r_lam, rough, f_hi = pipe_constants(prm[L.K_DT], prm[L.K_ER], prm[L.K_MU])
+    return (a1, a_r, a1 - a_r, mass, prm[L.K_V01] + v_tube, prm[L.K_V02] + v_tube,
+            mass * prm[L.K_G] * math.sin(prm[L.K_PHI]), math.sqrt(gamma / (gas_r * prm[L.K_TSUP])),
+            math.sqrt(gamma / (gas_r * prm[L.K_TATM])), area, r_lam, rough, f_hi, gamma * gas_r)
 
 
 @njit
@@ -29,14 +74,15 @@ def _accumulate(m: float, t_up: float, h_in: float, m_in: float, m_out: float) -
 
 
 @njit
-def _valve_flows(xs, r_h, p_w, n_p, cd_in, cd_ex, p_sup, t_sup, p_atm, t_atm, p, t, gas_r, gamma, gc):
+def _valve_flows(xs, r_h, p_w, n_p, cd_in, cd_ex, p_sup, k_sup, p_atm, k_atm, p, k, gc):
     """(supply-port flow, exhaust-port flow [kg/s], + into the chamber; d(sum)/dp [kg/(s Pa)])
-    of a 3-way valve at spool position xs [m] serving a chamber at p [Pa], t [K]."""
+    of a 3-way valve at spool position xs [m] serving a chamber at p [Pa]; k = sqrt(gamma/(R T))
+    [s/m] of supply, ambient and chamber."""
     if xs > 0.0:
-        m, _, dm = orifice_flow(cd_in * port_area(xs, r_h, p_w, n_p), p_sup, t_sup, p, t, gas_r, gamma, gc)
+        m, _, dm = orifice_flow_k(cd_in * port_area(xs, r_h, p_w, n_p), p_sup, k_sup, p, k, gc)
         return m, 0.0, dm
     if xs < 0.0:
-        m, _, dm = orifice_flow(cd_ex * port_area(xs, r_h, p_w, n_p), p_atm, t_atm, p, t, gas_r, gamma, gc)
+        m, _, dm = orifice_flow_k(cd_ex * port_area(xs, r_h, p_w, n_p), p_atm, k_atm, p, k, gc)
         return 0.0, m, dm
     return 0.0, 0.0, 0.0
 
@@ -52,29 +98,47 @@ def rhs(y, prm, gc, i1, i2, f_ext, xs_delayed, use_delayed, dy, jac, aux, valve_
     for a zero-length pipe (the current spool positions are used).
     aux: float64[ND] diagnostics; valve_diag: also evaluate D_VALVE* at the current
     spool positions (only for reporting: costs two orifice evaluations).
+    Array wrapper of :func:`rhs_fast`.
     """
+    d, jc, ax = rhs_fast(to_fixed_tuple(y, _NY), to_fixed_tuple(prm, _NP), model_constants(prm), gc,
+                         i1, i2, f_ext, to_fixed_tuple(xs_delayed, _NH), use_delayed, valve_diag)
+    for k in range(L.NY):
+        dy[k] = d[k]
+        jac[k] = jc[k]
+    for k in range(L.ND):
+        aux[k] = ax[k]
+
+
+@njit
+def rhs_fast(y, prm, cst, gc, i1, i2, f_ext, xs_delayed, use_delayed, valve_diag) -> tuple:
+    """:func:`rhs` on tuples: y (NY), prm (NP), cst = :func:`model_constants`, xs_delayed
+    (NHIST); returns (dy, jac, aux) as tuples in ``layout`` order (a test ties them)."""
     gas_r = prm[L.K_R]
     gamma = prm[L.K_GAMMA]
     p_atm = prm[L.K_PATM]
     t_atm = prm[L.K_TATM]
     p_sup = prm[L.K_PSUP]
     t_sup = prm[L.K_TSUP]
+    k_sup = cst[C_KSUP]
+    k_atm = cst[C_KATM]
     x = y[L.X]
     v = y[L.V]
     p1 = max(y[L.P1], 1.0)
     p2 = max(y[L.P2], 1.0)
     t1 = max(y[L.T1], 1.0)
     t2 = max(y[L.T2], 1.0)
+    # sqrt(gamma / (R T)) of each chamber: the orifice factor wherever it is upstream
+    k1 = math.sqrt(gamma / (gas_r * t1))
+    k2 = math.sqrt(gamma / (gas_r * t2))
 
     # geometry
-    a1 = 0.25 * math.pi * prm[L.K_BORE] ** 2
-    a_r = 0.25 * math.pi * prm[L.K_ROD] ** 2
-    a2 = a1 - a_r
-    mass = prm[L.K_MP] + prm[L.K_ML]
+    a1 = cst[C_A1]
+    a_r = cst[C_AR]
+    a2 = cst[C_A2]
+    mass = cst[C_MASS]
     stroke = prm[L.K_STROKE]
     half = 0.5 * stroke
-    v_tube = prm[L.K_TUBEVOL] * 0.25 * math.pi * prm[L.K_DT] ** 2 * prm[L.K_LT]
-    vol1, vol2, vdot1, vdot2 = volumes(x, v, a1, a2, stroke, prm[L.K_V01] + v_tube, prm[L.K_V02] + v_tube)
+    vol1, vol2, vdot1, vdot2 = volumes(x, v, a1, a2, stroke, cst[C_V01], cst[C_V02])
 
     # valves and pipes (Richer & Hurmuzlu delay L_t/c and attenuation). The chamber
     # receives the flow of the valve opening of L_t/c ago, evaluated at today's chamber
@@ -94,24 +158,32 @@ def rhs(y, prm, gc, i1, i2, f_ext, xs_delayed, use_delayed, dy, jac, aux, valve_
     else:
         xo1 = y[L.XS1]
         xo2 = y[L.XS2]
-    sup1, exh1, g1 = _valve_flows(xo1, r_h, p_w, n_p, cd_in, cd_ex, p_sup, t_sup, p_atm, t_atm, p1, t1, gas_r, gamma, gc)
-    sup2, exh2, g2 = _valve_flows(xo2, r_h, p_w, n_p, cd_in, cd_ex, p_sup, t_sup, p_atm, t_atm, p2, t2, gas_r, gamma, gc)
-    mu = prm[L.K_MU]
-    d_t = prm[L.K_DT]
-    e_r = prm[L.K_ER]
-    att1 = attenuation(sup1 + exh1, p1, t1, length, d_t, e_r, mu, gas_r, gamma)
-    att2 = attenuation(sup2 + exh2, p2, t2, length, d_t, e_r, mu, gas_r, gamma)
-    c_sup1 = att1 * sup1
-    c_exh1 = att1 * exh1
-    c_sup2 = att2 * sup2
-    c_exh2 = att2 * exh2
-    g1 *= att1
-    g2 *= att2
+    sup1, exh1, g1 = _valve_flows(xo1, r_h, p_w, n_p, cd_in, cd_ex, p_sup, k_sup, p_atm, k_atm, p1, k1, gc)
+    sup2, exh2, g2 = _valve_flows(xo2, r_h, p_w, n_p, cd_in, cd_ex, p_sup, k_sup, p_atm, k_atm, p2, k2, gc)
+    c_sup1, c_exh1, c_sup2, c_exh2 = sup1, exh1, sup2, exh2
+    if length > 0.0:
+        mu = prm[L.K_MU]
+        d_t = prm[L.K_DT]
+        # a closed valve (no flow, no conductance) has nothing to attenuate: skip exp/log10
+        if sup1 != 0.0 or exh1 != 0.0 or g1 != 0.0:
+            att1 = attenuation_k(sup1 + exh1, p1, t1, math.sqrt(cst[C_GR] * t1), length, d_t,
+                                 cst[C_PIPE_AREA], cst[C_PIPE_RLAM], cst[C_PIPE_ROUGH],
+                                 cst[C_PIPE_FHI], mu, gas_r)
+            c_sup1 = att1 * sup1
+            c_exh1 = att1 * exh1
+            g1 *= att1
+        if sup2 != 0.0 or exh2 != 0.0 or g2 != 0.0:
+            att2 = attenuation_k(sup2 + exh2, p2, t2, math.sqrt(cst[C_GR] * t2), length, d_t,
+                                 cst[C_PIPE_AREA], cst[C_PIPE_RLAM], cst[C_PIPE_ROUGH],
+                                 cst[C_PIPE_FHI], mu, gas_r)
+            c_sup2 = att2 * sup2
+            c_exh2 = att2 * exh2
+            g2 *= att2
 
     # seal leakage: piston seal 1 -> 2, rod seal 2 -> ambient
     cdl = prm[L.K_CDL]
-    l12, dl12_dp1, dl12_dp2 = orifice_flow(cdl * prm[L.K_AL12], p1, t1, p2, t2, gas_r, gamma, gc)
-    l2a, dl2a_dp2, _ = orifice_flow(cdl * prm[L.K_AL2A], p2, t2, p_atm, t_atm, gas_r, gamma, gc)
+    l12, dl12_dp1, dl12_dp2 = orifice_flow_k(cdl * prm[L.K_AL12], p1, k1, p2, k2, gc)
+    l2a, dl2a_dp2, _ = orifice_flow_k(cdl * prm[L.K_AL2A], p2, k2, p_atm, k_atm, gc)
 
     # energy and mass balance of each chamber (upstream enthalpy of each inflow)
     h1, mi1, mo1 = _accumulate(c_sup1, t_sup, 0.0, 0.0, 0.0)
@@ -138,7 +210,7 @@ def rhs(y, prm, gc, i1, i2, f_ext, xs_delayed, use_delayed, dy, jac, aux, valve_
     f_f, zdot, z_rate = lugre(v, y[L.Z], sigma0, sigma1, sigma2, prm[L.K_FC], prm[L.K_FS], prm[L.K_VS])
     f_c = contact_force(x, v, prm[L.K_XC], prm[L.K_KC], prm[L.K_CC])
     f_p = p1 * a1 - p2 * a2 - p_atm * a_r
-    f_g = mass * prm[L.K_G] * math.sin(prm[L.K_PHI])
+    f_g = cst[C_FG]
     f_net = f_p - f_f - f_ext - f_g - f_c
     acc = acceleration(x, v, f_net, mass, -half, half)
     held = acc == 0.0 and v == 0.0 and (x <= -half or x >= half)
@@ -160,21 +232,6 @@ def rhs(y, prm, gc, i1, i2, f_ext, xs_delayed, use_delayed, dy, jac, aux, valve_
     if (xs2 >= xs_max and as2 > 0.0) or (xs2 <= -xs_max and as2 < 0.0):
         as2 = 0.0
 
-    dy[L.X] = 0.0 if held else v
-    dy[L.V] = acc
-    dy[L.Z] = zdot
-    dy[L.P1] = pdot1
-    dy[L.P2] = pdot2
-    dy[L.T1] = tdot1
-    dy[L.T2] = tdot2
-    dy[L.XS1] = y[L.VS1]
-    dy[L.VS1] = as1
-    dy[L.XS2] = y[L.VS2]
-    dy[L.VS2] = as2
-    dy[L.M1] = c_sup1 + c_exh1 - l12
-    dy[L.M2] = c_sup2 + c_exh2 + l12 - l2a
-    dy[L.MAIR] = c_sup1 + c_sup2  # the pipe stores no mass: what is drawn arrives
-
     # diagonal Jacobian estimate (<= 0): stiff self-couplings only
     k1p = gamma * gas_r / vol1
     k2p = gamma * gas_r / vol2
@@ -182,34 +239,25 @@ def rhs(y, prm, gc, i1, i2, f_ext, xs_delayed, use_delayed, dy, jac, aux, valve_
     jp2 = k2p * (t2 * (g2 + dl12_dp2 - dl2a_dp2)) - max(gamma * vdot2 / vol2, 0.0)
     m1 = p1 * vol1 / (gas_r * t1)
     m2 = p2 * vol2 / (gas_r * t2)
-    jac[L.X] = 0.0
-    jac[L.V] = -(sigma1 + sigma2 + prm[L.K_CC]) / mass
-    jac[L.Z] = -z_rate
-    jac[L.P1] = min(jp1, 0.0)
-    jac[L.P2] = min(jp2, 0.0)
-    jac[L.T1] = -(mi1 + 2.0 * (gamma - 1.0) * mo1) / m1
-    jac[L.T2] = -(mi2 + 2.0 * (gamma - 1.0) * mo2) / m2
-    jac[L.XS1] = 0.0
-    jac[L.VS1] = -c_s / m_s
-    jac[L.XS2] = 0.0
-    jac[L.VS2] = -c_s / m_s
-    jac[L.M1] = 0.0
-    jac[L.M2] = 0.0
-    jac[L.MAIR] = 0.0
+    jac_v = -(sigma1 + sigma2 + prm[L.K_CC]) / mass
+    jac_s = -c_s / m_s
 
-    aux[L.D_FRICTION] = f_f
-    aux[L.D_CHAMBER1] = c_sup1 + c_exh1
-    aux[L.D_CHAMBER2] = c_sup2 + c_exh2
-    aux[L.D_LEAK12] = l12
-    aux[L.D_LEAK2A] = l2a
-    aux[L.D_CONTACT] = f_c
-    aux[L.D_ACCEL] = acc
-    aux[L.D_SUPPLY] = c_sup1 + c_sup2
     if valve_diag:
-        s1, e1, _ = _valve_flows(y[L.XS1], r_h, p_w, n_p, cd_in, cd_ex, p_sup, t_sup, p_atm, t_atm, p1, t1, gas_r, gamma, gc)
-        s2, e2, _ = _valve_flows(y[L.XS2], r_h, p_w, n_p, cd_in, cd_ex, p_sup, t_sup, p_atm, t_atm, p2, t2, gas_r, gamma, gc)
-        aux[L.D_VALVE1] = s1 + e1
-        aux[L.D_VALVE2] = s2 + e2
+        s1, e1, _ = _valve_flows(y[L.XS1], r_h, p_w, n_p, cd_in, cd_ex, p_sup, k_sup, p_atm, k_atm, p1, k1, gc)
+        s2, e2, _ = _valve_flows(y[L.XS2], r_h, p_w, n_p, cd_in, cd_ex, p_sup, k_sup, p_atm, k_atm, p2, k2, gc)
+        valve1 = s1 + e1
+        valve2 = s2 + e2
     else:
-        aux[L.D_VALVE1] = sup1 + exh1
-        aux[L.D_VALVE2] = sup2 + exh2
+        valve1 = sup1 + exh1
+        valve2 = sup2 + exh2
+
+    # layout order: X V Z P1 P2 T1 T2 XS1 VS1 XS2 VS2 M1 M2 MAIR
+    dy = (0.0 if held else v, acc, zdot, pdot1, pdot2, tdot1, tdot2, y[L.VS1], as1, y[L.VS2], as2,
+          c_sup1 + c_exh1 - l12, c_sup2 + c_exh2 + l12 - l2a,
+          c_sup1 + c_sup2)  # the pipe stores no mass: what is drawn arrives
+    jac = (0.0, jac_v, -z_rate, min(jp1, 0.0), min(jp2, 0.0),
+           -(mi1 + 2.0 * (gamma - 1.0) * mo1) / m1, -(mi2 + 2.0 * (gamma - 1.0) * mo2) / m2,
+           0.0, jac_s, 0.0, jac_s, 0.0, 0.0, 0.0)
+    # D_* order: friction, valve 1, valve 2, chamber 1, chamber 2, leak12, leak2a, contact, accel, supply
+    aux = (f_f, valve1, valve2, c_sup1 + c_exh1, c_sup2 + c_exh2, l12, l2a, f_c, acc, c_sup1 + c_sup2)
+    return dy, jac, aux

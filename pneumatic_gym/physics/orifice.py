@@ -65,10 +65,24 @@ def orifice_flow(cd_area: float, pa: float, ta: float, pb: float, tb: float,
     if cd_area <= 0.0:
         return 0.0, 0.0, 0.0
     if pa >= pb:
-        pu, tu, pd, sign = pa, ta, pb, 1.0
+        return orifice_flow_k(cd_area, pa, math.sqrt(gamma / (gas_r * ta)), pb, 0.0, gc)
+    return orifice_flow_k(cd_area, pa, 0.0, pb, math.sqrt(gamma / (gas_r * tb)), gc)
+
+
+@njit
+def orifice_flow_k(cd_area: float, pa: float, ka: float, pb: float, kb: float, gc: tuple) -> tuple:
+    """:func:`orifice_flow` with k = sqrt(gamma / (R T)) [s/m] of each side given instead of T.
+
+    The right-hand side computes k once per chamber (or once per call for supply and
+    ambient) instead of once per orifice; only the upstream side's k is used.
+    """
+    if cd_area <= 0.0:
+        return 0.0, 0.0, 0.0
+    if pa >= pb:
+        pu, ku, pd, sign = pa, ka, pb, 1.0
     else:
-        pu, tu, pd, sign = pb, tb, pa, -1.0
-    c = cd_area * math.sqrt(gamma / (gas_r * tu))
+        pu, ku, pd, sign = pb, kb, pa, -1.0
+    c = cd_area * ku
     r = pd / pu
     phi, dphi = flow_function(r, gc)
     m = c * pu * phi

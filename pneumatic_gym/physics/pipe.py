@@ -54,3 +54,32 @@ def attenuation(m_dot: float, p: float, t: float, length: float, diameter: float
 def delay(length: float, gas_r: float, gamma: float, t_ref: float) -> float:
     """Transport delay L_t / c [s] with the speed of sound at t_ref [K]."""
     return length / math.sqrt(gamma * gas_r * t_ref)
+
+
+@njit
+def pipe_constants(diameter: float, roughness: float, mu: float) -> tuple:
+    """State-independent factors of :func:`resistance`, computed once per integrator call:
+    (area [m^2], laminar R_t [Pa s/m^2], Haaland roughness term [-], f at RE_TURBULENT [-])."""
+    area = 0.25 * math.pi * diameter * diameter
+    return (area, 32.0 * mu / (diameter * diameter), (roughness / (3.7 * diameter)) ** 1.11,
+            haaland(RE_TURBULENT, diameter, roughness))
+
+
+@njit
+def attenuation_k(m_dot: float, p: float, t: float, c: float, length: float, diameter: float,
+                  area: float, r_lam: float, rough: float, f_hi: float, mu: float,
+                  gas_r: float) -> float:
+    """:func:`attenuation` for length > 0 with the speed of sound c [m/s] and the
+    :func:`pipe_constants` (area, r_lam, rough, f_hi) given; same expressions, same bits."""
+    re = abs(m_dot) * diameter / (area * mu)
+    if re <= RE_LAMINAR:
+        r_t = r_lam
+    else:
+        if re >= RE_TURBULENT:
+            s = -1.8 * math.log10(6.9 / re + rough)
+            f = 1.0 / (s * s)
+        else:
+            f_lo = 64.0 / RE_LAMINAR
+            f = f_lo + (f_hi - f_lo) * (re - RE_LAMINAR) / (RE_TURBULENT - RE_LAMINAR)
+        r_t = f * abs(m_dot) / (2.0 * diameter * area)
+    return math.exp(-r_t * gas_r * t * length / (2.0 * p * c))
