@@ -56,6 +56,28 @@ class Args:
             raise ValueError(f"--n-steps = {self.n_steps}: must be >= 2")
 
 
+def stale_notes(env_id: str, gains_path: str, specs: list[str]) -> list[str]:
+    """Warnings for gains or models fitted on other simulator sources than the current ones."""
+    import json
+
+    import yaml
+
+    from agents.provenance import physics_fingerprint
+
+    now, out = physics_fingerprint(), []
+    gp = Path(gains_path)
+    fp = json.loads(gp.read_text()).get(env_id, {}).get("physics_fingerprint") if gp.exists() else None
+    if fp != now:
+        out.append(f"PID gains in {gp} were tuned on simulator sources {fp}, now {now}: re-run python -m agents.tune_pid")
+    for s in specs:
+        cfg = Path(s) / "config.yaml"
+        if cfg.exists():
+            fp = (yaml.safe_load(cfg.read_text()) or {}).get("physics_fingerprint")
+            if fp != now:
+                out.append(f"{s} was trained on simulator sources {fp}, now {now}")
+    return out
+
+
 def main(argv=None) -> dict:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and not argv[0].startswith("-"):  # `evaluate.py runs/x` == `--agents runs/x`
@@ -93,6 +115,9 @@ def main(argv=None) -> dict:
         pid = load_agent("pid", env_id, args.pid_gains)
     except (FileNotFoundError, KeyError) as exc:
         raise SystemExit(f"evaluate.py: error: {exc}")
+    for note in stale_notes(env_id, args.pid_gains, specs):
+        notes.append(note)
+        print(f"warning: {note}", file=sys.stderr)
     agents = [(pid[0], pid[2])] + [(n, a) for n, _, a in loaded]
     names = [n for n, _ in agents]
     if len(set(names)) != len(names):

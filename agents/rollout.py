@@ -28,11 +28,15 @@ class Episode:
 TRACE_KEYS = ("x_m", "v_m_per_s", "ref", "force_n", "air_kg", "p1_pa", "p2_pa")
 
 
-def rollout(agent, env_id: str, episodes: list[Episode], n_steps: int, progress=None) -> list[dict[str, np.ndarray]]:
+def rollout(agent, env_id: str, episodes: list[Episode], n_steps: int, progress=None,
+            envs: list | None = None) -> list[dict[str, np.ndarray]]:
     """Run every episode for ``n_steps`` control steps (or until a fault); returns per episode
     arrays over the steps: the TRACE_KEYS of ``info`` (SI), ``currents_a[T, 2]``,
-    ``actions[T, 2]`` (clipped to [-1, 1]) and ``fault`` (bool), plus ``reset_info``."""
-    envs = [gym.make(env_id, **ep.env_kwargs) for ep in episodes]
+    ``actions[T, 2]`` (clipped to [-1, 1]) and ``fault`` (bool), plus ``reset_info``.
+    ``envs``: one env per episode, made with its env_kwargs, to reuse (left open)."""
+    own = envs is None
+    if own:
+        envs = [gym.make(env_id, **ep.env_kwargs) for ep in episodes]
     try:
         obs, traces = [], []
         for env, ep in zip(envs, episodes):
@@ -60,8 +64,9 @@ def rollout(agent, env_id: str, episodes: list[Episode], n_steps: int, progress=
             if not alive.any():
                 break
     finally:
-        for env in envs:
-            env.close()
+        if own:
+            for env in envs:
+                env.close()
     out = []
     for tr in traces:
         a = np.asarray(tr["rows"], dtype=float).reshape(-1, len(TRACE_KEYS) + 4)

@@ -1,6 +1,6 @@
 """Auto-tune the PID gains of each task on the nominal plant; writes agents/pid_gains.json.
 
-    python -m agents.tune_pid                      # both tasks, about 10 min on one core
+    python -m agents.tune_pid                      # both tasks, about 15 min on one core
     python -m agents.tune_pid --env-id ServoPneumatic-v0 --max-time-s 120
 
 Objective: the sum of ITAE (integral of t |e| dt per 2 s episode) over a seeded set of the
@@ -25,14 +25,17 @@ import numpy as np
 from agents import cli
 from agents.metrics import itae
 from agents.pid import DEFAULT_GAINS_PATH, PIDGains, PIDPolicy
+from agents.provenance import physics_fingerprint
 from agents.rollout import Episode, rollout
 
 ENV_IDS = ("ServoPneumatic-v0", "ServoPneumaticForce-v0")
 KINDS = ("step", "multistep", "sine", "chirp", "trapezoid", "scurve")
 # log10 search box of (kp [1/unit], ki [1/(unit s)], kd [s/unit], T_f [s]); unit = m or N
+# T_f >= 1 ms = one control step: a faster filter is no filter at all and the search then
+# finds knife-edge gains that fit the tuning references and limit-cycle elsewhere
 BOXES = {
-    "ServoPneumatic-v0": ((0.0, 3.0), (-1.0, 3.5), (-3.0, 1.0), (-3.3, -1.5)),
-    "ServoPneumaticForce-v0": ((-3.0, 0.5), (-3.0, 1.5), (-5.0, -1.0), (-3.3, -1.5)),
+    "ServoPneumatic-v0": ((0.0, 3.0), (-1.0, 3.0), (-3.0, 1.0), (-3.0, -1.5)),
+    "ServoPneumaticForce-v0": ((-3.0, 0.5), (-3.0, 1.5), (-5.0, -1.0), (-3.0, -1.5)),
 }
 FAULT_PENALTY = 1e3
 
@@ -43,7 +46,7 @@ class Args:
 
     env_id: str = "all"
     """task to tune: ServoPneumatic-v0, ServoPneumaticForce-v0 or all"""
-    n_references: int = 12
+    n_references: int = 24
     """episodes (2 s each) in the objective, the kinds in turn"""
     seed: int = 0
     """reset seed of the first episode (episode k uses seed + k) and of the Sobol screen"""
@@ -51,7 +54,7 @@ class Args:
     """Sobol points screened before Nelder-Mead"""
     max_evals: int = 250
     """objective evaluations per task (screen included)"""
-    max_time_s: float = 360.0
+    max_time_s: float = 420.0
     """wall-clock budget per task [s]"""
     out: str = str(DEFAULT_GAINS_PATH)
     """JSON file to update (other tasks' entries are kept)"""
@@ -76,12 +79,12 @@ def to_gains(theta: np.ndarray) -> PIDGains:
     return PIDGains(kp=kp, ki=ki, kd=kd, derivative_filter_s=tf)
 
 
-def objective(env_id: str, gains: PIDGains, episodes: list[Episode], n_steps: int, policy_proto) -> float:
+def objective(env_id: str, gains: PIDGains, episodes: list[Episode], n_steps: int, policy_proto, envs=None) -> float:
     pol = PIDPolicy(gains, policy_proto.obs_layout, policy_proto.obs_scale, policy_proto.measured_key,
                     policy_proto.pid.dt_s, policy_proto.pid.deadband)
     key = "force_n" if "Force" in env_id else "x_m"
     total = 0.0
-    for tr in rollout(pol, env_id, episodes, n_steps):
+    for tr in rollout(pol, env_id, episodes, n_steps, envs=envs):
         total += itae(tr["ref"] - tr[key], pol.pid.dt_s)
         if tr["fault"] or len(tr["ref"]) < n_steps:
             total += FAULT_PENALTY
@@ -102,6 +105,7 @@ def tune(env_id: str, args: Args) -> dict:
     n_steps = env.spec.max_episode_steps
     env.close()
     episodes = training_episodes(args.n_references, args.seed)
+    envs = [gym.make(env_id, **e.env_kwargs) for e in episodes]  # reused by every evaluation
     box = np.array(BOXES[env_id])
     t0, evals, best = time.time(), [0], [math.inf, None]
 
@@ -109,7 +113,7 @@ def tune(env_id: str, args: Args) -> dict:
         if evals[0] >= args.max_evals or time.time() - t0 > args.max_time_s:
             raise _Budget
         theta = np.clip(theta, box[:, 0], box[:, 1])
-        val = objective(env_id, to_gains(theta), episodes, n_steps, proto)
+        val = objective(env_id, to_gains(theta), episodes, n_steps, proto, envs)
         evals[0] += 1
         if val < best[0]:
             best[0], best[1] = val, theta.copy()
@@ -124,6 +128,8 @@ def tune(env_id: str, args: Args) -> dict:
                  options={"xatol": 1e-3, "fatol": 1e-6, "initial_simplex": _simplex(best[1], box)})
     except _Budget:
         pass
+    for e in envs:
+        e.close()
     g = to_gains(best[1])
     return {"gains": g.to_dict(), "objective_itae_sum": best[0], "objective": "sum of ITAE [unit s^2] over the episodes",
             "evaluations": evals[0], "wall_time_s": round(time.time() - t0, 1),
@@ -142,11 +148,13 @@ def main(argv=None):
     args = cli.parse(Args, argv, description=__doc__)
     out = Path(args.out)
     data = json.loads(out.read_text()) if out.exists() else {}
+    fingerprint = physics_fingerprint()  # the sources the tuning runs on
     for env_id in (ENV_IDS if args.env_id == "all" else (args.env_id,)):
         print(f"tuning {env_id} ...", flush=True)
         entry = tune(env_id, args)
-        entry["command"] = "python -m agents.tune_pid " + " ".join(shlex.quote(a) for a in (argv or sys.argv[1:]))
+        entry["command"] = ("python -m agents.tune_pid " + " ".join(shlex.quote(a) for a in (argv or sys.argv[1:]))).strip()
         entry["date"] = time.strftime("%Y-%m-%dT%H:%M:%S")
+        entry["physics_fingerprint"] = fingerprint
         data[env_id] = entry
         tmp = out.with_name(f".{out.name}.tmp")
         tmp.write_text(json.dumps(data, indent=2) + "\n")
