@@ -21,7 +21,23 @@ def stribeck(v: float, f_c: float, f_s: float, v_s: float) -> float:
 def lugre(v: float, z: float, sigma0: float, sigma1: float, sigma2: float,
           f_c: float, f_s: float, v_s: float) -> tuple:
     """(F_f [N], dz/dt [m/s], stiffness rate sigma0 |v| / g [1/s]) at velocity v, bristle z [m]."""
-    g = stribeck(v, f_c, f_s, v_s)
+    f, zdot, rate, _ = lugre_slope(v, z, sigma0, sigma1, sigma2, f_c, f_s, v_s)
+    return f, zdot, rate
+
+
+@njit
+def lugre_slope(v: float, z: float, sigma0: float, sigma1: float, sigma2: float,
+                f_c: float, f_s: float, v_s: float) -> tuple:
+    """:func:`lugre` and d(dz/dt)/dv [-] (for the integrator's Jacobian estimate of the rod).
+
+    d(dz/dt)/dv = 1 - z d(sigma0 |v| / g)/dv: 1 while sticking (z << g/sigma0), about 0 in
+    steady sliding (z = g/sigma0 sign v), where the bristle damping sigma1 no longer damps v.
+    """
+    q = v / v_s
+    e = math.exp(-q * q)
+    g = f_c + (f_s - f_c) * e
     rate = sigma0 * abs(v) / g
     zdot = v - rate * z
-    return sigma0 * z + sigma1 * zdot + sigma2 * v, zdot, rate
+    dg = -2.0 * (f_s - f_c) * q / v_s * e
+    drate = sigma0 * (math.copysign(1.0, v) - abs(v) * dg / g) / g
+    return sigma0 * z + sigma1 * zdot + sigma2 * v, zdot, rate, 1.0 - z * drate

@@ -24,7 +24,7 @@ from numba.np.unsafe.ndarray import to_fixed_tuple
 from .. import layout as L
 from .._jit import njit
 from .chamber import chamber_rates, heat_flow, volumes
-from .friction import lugre
+from .friction import lugre_slope
 from .orifice import orifice_flow_k
 from .pipe import attenuation_k, pipe_constants
 from .rod import acceleration, contact_force
@@ -207,7 +207,7 @@ def rhs_fast(y, prm, cst, gc, i1, i2, f_ext, xs_delayed, use_delayed, valve_diag
     sigma0 = prm[L.K_SIGMA0]
     sigma1 = prm[L.K_SIGMA1]
     sigma2 = prm[L.K_SIGMA2]
-    f_f, zdot, z_rate = lugre(v, y[L.Z], sigma0, sigma1, sigma2, prm[L.K_FC], prm[L.K_FS], prm[L.K_VS])
+    f_f, zdot, z_rate, dzdot_dv = lugre_slope(v, y[L.Z], sigma0, sigma1, sigma2, prm[L.K_FC], prm[L.K_FS], prm[L.K_VS])
     f_c = contact_force(x, v, prm[L.K_XC], prm[L.K_KC], prm[L.K_CC])
     f_p = p1 * a1 - p2 * a2 - p_atm * a_r
     f_g = cst[C_FG]
@@ -239,7 +239,8 @@ def rhs_fast(y, prm, cst, gc, i1, i2, f_ext, xs_delayed, use_delayed, valve_diag
     jp2 = k2p * (t2 * (g2 + dl12_dp2 - dl2a_dp2)) - max(gamma * vdot2 / vol2, 0.0)
     m1 = p1 * vol1 / (gas_r * t1)
     m2 = p2 * vol2 / (gas_r * t2)
-    jac_v = -(sigma1 + sigma2 + prm[L.K_CC]) / mass
+    # rod damping: sigma1 acts through dz/dt, which hardly depends on v in steady sliding
+    jac_v = -(sigma1 * dzdot_dv + sigma2 + prm[L.K_CC]) / mass
     jac_s = -c_s / m_s
 
     if valve_diag:
