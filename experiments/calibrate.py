@@ -2,9 +2,10 @@
 
     python experiments/calibrate.py [--maxiter 50] [--popsize 7] [--seed 2] [--out runs/calibration]
 
-Differential evolution (scipy, one worker, seeded, fixed number of generations, so the
-result is reproducible and bounded: about 7,000 evaluations of (a)-(l), ~15 min on one
-core) over the ranges of :mod:`experiments.space`, minimizing the weighted sum of squared
+Differential evolution (scipy, one worker, seeded, fixed number of generations) and then a
+bounded Powell polish from its best (fixed evaluation budget), so the result is reproducible
+and bounded: about 8,000 evaluations of (a)-(l), 0.14-0.2 s each, 20-30 min on one core,
+over the ranges of :mod:`experiments.space`, minimizing the weighted sum of squared
 normalized distances of :mod:`experiments.figures`. Every evaluation is archived, and the
 archive gives the trade-off evidence: for each pair of figure groups, the best both-at-once
 distance any evaluated set reached (``tradeoff.md``). Then it rewrites
@@ -23,7 +24,7 @@ if __package__ in (None, ""):  # run as a file: the repo root holds the `experim
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np
-from scipy.optimize import differential_evolution
+from scipy.optimize import differential_evolution, minimize
 
 import pneumatic_gym as pg
 from experiments import figures as F
@@ -62,12 +63,18 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=2)
     ap.add_argument("--out", type=Path, default=Path("runs/calibration"))
     ap.add_argument("--no-preset", action="store_true", help="do not rewrite paper_preset.json")
+    ap.add_argument("--polish-evals", type=int, default=1200, help="evaluations per Powell round")
+    ap.add_argument("--polish-rounds", type=int, default=2, help="Powell restarts from the best")
+    ap.add_argument("--polish-only", action="store_true",
+                    help="skip DE: run the Powell stage from the archive (and meta.json) in --out")
     ap.add_argument("--report-only", action="store_true",
                     help="skip the search: re-evaluate the best set of an existing archive in --out")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     if args.report_only:
         return finish(args.out, write=not args.no_preset)
+    if args.polish_only:
+        return polish(args.out, args.polish_evals, args.polish_rounds, write=not args.no_preset)
     ev = Evaluator()
     t0 = time.time()
     gen = [0]
@@ -81,13 +88,39 @@ def main(argv=None) -> int:
         ev, bounds=[(0.0, 1.0)] * len(S.SPACE), seed=args.seed, maxiter=args.maxiter,
         popsize=args.popsize, init="latinhypercube", mutation=(0.5, 1.0), recombination=0.7,
         polish=False, tol=0.0, workers=1, updating="immediate", callback=progress)
-    meta = dict(method="scipy.optimize.differential_evolution", seed=args.seed, maxiter=args.maxiter,
-                popsize=args.popsize, evaluations=len(ev.obj), seconds=round(time.time() - t0, 1),
-                message=str(res.message))
-    np.savez(args.out / "archive.npz", u=np.array(ev.u), dist=np.array(ev.dist), obj=np.array(ev.obj),
+    meta = dict(method="scipy.optimize.differential_evolution, then bounded Powell from its best",
+                seed=args.seed, maxiter=args.maxiter, popsize=args.popsize, de_evaluations=len(ev.obj),
+                de_seconds=round(time.time() - t0, 1), de_message=str(res.message))
+    save(args.out, ev, meta)
+    return polish(args.out, args.polish_evals, args.polish_rounds, write=not args.no_preset)
+
+
+def save(out: Path, ev: Evaluator, meta: dict) -> None:
+    np.savez(out / "archive.npz", u=np.array(ev.u), dist=np.array(ev.dist), obj=np.array(ev.obj),
              keys=np.array([f.key for f in F.FIGURES]), names=np.array(S.NAMES))
-    (args.out / "meta.json").write_text(json.dumps(meta, indent=1))
-    return finish(args.out, write=not args.no_preset)
+    (out / "meta.json").write_text(json.dumps(meta, indent=1))
+
+
+def polish(out: Path, max_evals: int, rounds: int = 2, write: bool = True) -> int:
+    """Stage 2: bounded Powell from the archive's best (DE finds the basin, not its floor:
+    e.g. its best sat at V02 = 1.2 cm3 with the 250 N hit at 1.1 MPa, while moving V02 alone
+    to 0.3 cm3 lowered the objective). Its evaluations join the archive."""
+    arc = np.load(out / "archive.npz")
+    meta = json.loads((out / "meta.json").read_text())
+    ev = Evaluator()
+    ev.u, ev.dist, ev.obj = list(arc["u"]), list(arc["dist"]), list(arc["obj"])
+    for _ in range(rounds):  # a restart renews Powell's directions, which often gains more
+        n0, t0 = len(ev.obj), time.time()
+        x0 = ev.u[int(np.argmin(ev.obj))]
+        res = minimize(ev, x0, method="Powell", bounds=[(0.0, 1.0)] * len(S.SPACE),
+                       options=dict(maxfev=max_evals, xtol=1e-3, ftol=1e-4))
+        meta.setdefault("polish_rounds", []).append(dict(
+            evaluations=len(ev.obj) - n0, seconds=round(time.time() - t0, 1), message=str(res.message),
+            best=round(min(ev.obj), 4)))
+        meta["evaluations"] = len(ev.obj)
+        print(f"polish: {len(ev.obj) - n0} evaluations, best {min(ev.obj):.3f}", flush=True)
+        save(out, ev, meta)
+    return finish(out, write=write)
 
 
 def variant(params: pg.ActuatorParams, **changes) -> dict:
