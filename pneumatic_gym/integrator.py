@@ -34,7 +34,26 @@ from .physics.orifice import gas_constants
 from .physics.pipe import delay
 
 GAMMA_W = 1.0 + 1.0 / math.sqrt(2.0)
+
+# Local refinement: ROS2 carries the first-order solution y + h k1 for free; where it and
+# the second-order one differ by more than these tolerances (the 250 N hits compress a
+# sub-cm^3 dead volume to several MPa within a few steps), the step is redone as n equal
+# substeps, n = ceil(sqrt(ratio)) <= REFINE_MAX (the estimate scales with h^2). The grid,
+# the pipe history and the control interval stay fixed; ordinary motion never refines.
+REFINE_RTOL = 5e-4  # relative, pressures, temperatures, velocity
+REFINE_ATOL_P = 200.0  # Pa
+REFINE_ATOL_X = 5e-6  # m
+REFINE_ATOL_V = 5e-4  # m/s
+REFINE_ZTOL = 1e-2  # bristle deflection, relative to its sliding value F_s / sigma0
+REFINE_MAX = 32
+# The embedded estimate is blind to errors in stiff components (the W-method filters both
+# solutions alike). Where the rod or the bristles are in a fast transient (|h f| above the
+# tolerance) with |h J| > REFINE_HJ (a large bristle damping sigma1 makes presliding a
+# ~50 us time constant), the substeps are sized to |h J| <= REFINE_HJ instead.
+REFINE_HJ = 0.3
 _NY, _NP, _NH = L.NY, L.NP, L.NHIST  # plain globals: numba sees literals
+NJ = L.NY + 2  # Jacobian estimate: the diagonal, then d(dv/dt)/dz and d(dz/dt)/dv
+_JVZ, _JZV = L.NY, L.NY + 1
 
 
 def history_length(delay_s: float, h_s: float) -> int:
@@ -99,11 +118,34 @@ def _healthy(y) -> float:
 
 
 @njit_inline
+def _w_solve(jac, h, src, dst):
+    """dst = (I - gamma h J)^-1 src for the Jacobian estimate J: diagonal, plus the 2x2
+    rod-bristle block (v, z) solved exactly (src and dst may be the same array)."""
+    for k in range(L.NY):
+        if k != L.V and k != L.Z:
+            dst[k] = src[k] / (1.0 - GAMMA_W * h * jac[k])
+    a = 1.0 - GAMMA_W * h * jac[L.V]
+    b = -GAMMA_W * h * jac[_JVZ]
+    c = -GAMMA_W * h * jac[_JZV]
+    d = 1.0 - GAMMA_W * h * jac[L.Z]
+    det = a * d - b * c
+    fv = src[L.V]
+    fz = src[L.Z]
+    if det > 0.1 * a * d:
+        dst[L.V] = (d * fv - b * fz) / det
+        dst[L.Z] = (a * fz - c * fv) / det
+    else:  # ill-conditioned block: the diagonal alone (any estimate keeps the order)
+        dst[L.V] = fv / a
+        dst[L.Z] = fz / d
+
+
+@njit_inline
 def _stage(y, prm, cst, gc, i1, i2, f_ext, dl, piped, f0, jac, valve_diag):
     """f0, jac (arrays) = f(y), Jacobian estimate at y; dl: delayed spools (tuple); returns aux (tuple)."""
     d, jc, aux = rhs_fast(to_fixed_tuple(y, _NY), prm, cst, gc, i1, i2, f_ext, dl, piped, valve_diag)
     for k in range(L.NY):
         f0[k] = d[k]
+    for k in range(NJ):
         jac[k] = jc[k]
     return aux
 
@@ -113,14 +155,76 @@ def _ros2(y, f0, jac, prm, cst, gc, i1, i2, f_ext, h, frac, hist, head, back_b, 
     """One ROS2 step of size h from y into yn, given f0 = f(y) and the Jacobian estimate
     jac at y (both read only); h = frac * h_grid; the stage-2 spool delay is ``back_b``
     rows before ``head``."""
+    _w_solve(jac, h, f0, k1)
     for k in range(L.NY):
-        k1[k] = f0[k] / (1.0 - GAMMA_W * h * jac[k])
         y1[k] = y[k] + h * k1[k]
     dl = _lookup(hist, head, back_b, y1[L.XS1], y1[L.XS2], frac) if piped else (0.0, 0.0)
     f1, _, _ = rhs_fast(to_fixed_tuple(y1, _NY), prm, cst, gc, i1, i2, f_ext, dl, piped, False)
     for k in range(L.NY):
-        k2 = (f1[k] - 2.0 * k1[k]) / (1.0 - GAMMA_W * h * jac[k])
-        yn[k] = y[k] + h * (1.5 * k1[k] + 0.5 * k2)
+        y1[k] = f1[k] - 2.0 * k1[k]  # y1 is free now: holds the k2 right-hand side
+    _w_solve(jac, h, y1, y1)
+    for k in range(L.NY):
+        yn[k] = y[k] + h * (1.5 * k1[k] + 0.5 * y1[k])
+
+
+@njit_inline
+def _error_ratio(y, yn, k1, h, atol_z) -> float:
+    """max_k |yn_k - (y_k + h k1_k)| / tol_k over x, v, z, p1, p2, T1, T2."""
+    r = abs(yn[L.X] - y[L.X] - h * k1[L.X]) / REFINE_ATOL_X
+    r = max(r, abs(yn[L.Z] - y[L.Z] - h * k1[L.Z]) / atol_z)
+    r = max(r, abs(yn[L.V] - y[L.V] - h * k1[L.V]) / (REFINE_RTOL * abs(y[L.V]) + REFINE_ATOL_V))
+    for k in (L.P1, L.P2):
+        r = max(r, abs(yn[k] - y[k] - h * k1[k]) / (REFINE_RTOL * max(y[k], yn[k]) + REFINE_ATOL_P))
+    for k in (L.T1, L.T2):
+        r = max(r, abs(yn[k] - y[k] - h * k1[k]) / (REFINE_RTOL * y[k]))
+    return r
+
+
+@njit_inline
+def _substeps(y, yn, k1, f0, jac, h, atol_z) -> int:
+    """How many substeps the grid step needs (1: none); see REFINE_*."""
+    n = int(math.ceil(math.sqrt(_error_ratio(y, yn, k1, h, atol_z))))
+    if abs(h * f0[L.V]) > REFINE_ATOL_V:
+        n = max(n, int(math.ceil(abs(h * jac[L.V]) / REFINE_HJ)))
+    if abs(h * f0[L.Z]) > atol_z:
+        n = max(n, int(math.ceil(abs(h * jac[L.Z]) / REFINE_HJ)))
+    return min(max(n, 1), REFINE_MAX)
+
+
+@njit
+def _refine(y, pt, cst, gc, i1, i2, f_ext, h, hist, head, back, piped, half, n, k1, y1, yn):
+    """Redo the grid step y -> yn as n equal substeps, each with impact location (rare)."""
+    ds = 1.0 / n
+    ws = np.empty((3, L.NY))
+    ys, fs, fm = ws[0], ws[1], ws[2]
+    wj = np.empty((2, NJ))
+    js, jm = wj[0], wj[1]
+    ym = np.empty(L.NY)
+    for k in range(L.NY):
+        yn[k] = y[k]
+    for j in range(n):
+        s0 = j * ds
+        for k in range(L.NY):
+            ys[k] = yn[k]
+        dl = _lookup(hist, head, back - s0, ys[L.XS1], ys[L.XS2], s0) if piped else (0.0, 0.0)
+        _stage(ys, pt, cst, gc, i1, i2, f_ext, dl, piped, fs, js, False)
+        _ros2(ys, fs, js, pt, cst, gc, i1, i2, f_ext, ds * h, s0 + ds, hist, head, back - s0 - ds, piped, k1, y1, yn)
+        if (yn[L.X] < -half < ys[L.X]) or (ys[L.X] < half < yn[L.X]):
+            _impact(ys, fs, js, pt, cst, gc, i1, i2, f_ext, h, s0, ds, hist, head, back, piped, half,
+                    fm, jm, k1, y1, yn, ym)
+        _project_rod(yn, half)
+
+
+@njit_inline
+def _project_rod(y, half):
+    if y[L.X] <= -half:
+        y[L.X] = -half
+        if y[L.V] < 0.0:
+            y[L.V] = 0.0
+    elif y[L.X] >= half:
+        y[L.X] = half
+        if y[L.V] > 0.0:
+            y[L.V] = 0.0
 
 
 @njit
@@ -135,8 +239,10 @@ def advance(state, hist, prm, i1, i2, f_ext, h, n_sub, diag):
     if state[L.FAULT] != 0.0:
         return
     y = state[: L.NY]
-    ws = np.empty((8, L.NY))  # one allocation for all stage vectors
-    f0, jac, fm, jm, k1, y1, yn, ym = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6], ws[7]
+    ws = np.empty((6, L.NY))  # one allocation for all stage vectors
+    f0, fm, k1, y1, yn, ym = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5]
+    wj = np.empty((2, NJ))
+    jac, jm = wj[0], wj[1]
     gc = gas_constants(prm[L.K_GAMMA], prm[L.K_BLAM])
     cst = model_constants(prm)
     pt = to_fixed_tuple(prm, _NP)
@@ -145,6 +251,7 @@ def advance(state, hist, prm, i1, i2, f_ext, h, n_sub, diag):
     piped = prm[L.K_LT] > 0.0
     back = tau / h  # steps between a stage time and its delayed time
     half = 0.5 * prm[L.K_STROKE]
+    atol_z = REFINE_ZTOL * prm[L.K_FS] / prm[L.K_SIGMA0]
     head = int(state[L.HEAD])
     for _ in range(n_sub):
         # store the spool positions of t_n; a stage at t_n + s h looks back - s rows
@@ -159,18 +266,25 @@ def advance(state, hist, prm, i1, i2, f_ext, h, n_sub, diag):
         d, jc, _ = rhs_fast(to_fixed_tuple(y, _NY), pt, cst, gc, i1, i2, f_ext, dl, piped, False)
         for k in range(L.NY):
             f0[k] = d[k]
+        for k in range(NJ):
             jac[k] = jc[k]
-            k1[k] = d[k] / (1.0 - GAMMA_W * h * jc[k])
+        _w_solve(jac, h, f0, k1)
+        for k in range(L.NY):
             y1[k] = y[k] + h * k1[k]
         dl = _lookup(hist, head, back - 1.0, y1[L.XS1], y1[L.XS2], 1.0) if piped else (0.0, 0.0)
         f1, _, _ = rhs_fast(to_fixed_tuple(y1, _NY), pt, cst, gc, i1, i2, f_ext, dl, piped, False)
         for k in range(L.NY):
-            k2 = (f1[k] - 2.0 * k1[k]) / (1.0 - GAMMA_W * h * jac[k])
-            yn[k] = y[k] + h * (1.5 * k1[k] + 0.5 * k2)
+            y1[k] = f1[k] - 2.0 * k1[k]  # y1 is free now: holds the k2 right-hand side
+        _w_solve(jac, h, y1, y1)
+        for k in range(L.NY):
+            yn[k] = y[k] + h * (1.5 * k1[k] + 0.5 * y1[k])
         x0 = y[L.X]
         x1 = yn[L.X]
-        if (x1 < -half < x0) or (x0 < half < x1):
-            _impact(y, f0, jac, pt, cst, gc, i1, i2, f_ext, h, hist, head, back, piped, half, fm, jm, k1, y1, yn, ym)
+        n_ref = _substeps(y, yn, k1, f0, jac, h, atol_z)
+        if n_ref > 1:
+            _refine(y, pt, cst, gc, i1, i2, f_ext, h, hist, head, back, piped, half, n_ref, k1, y1, yn)
+        elif (x1 < -half < x0) or (x0 < half < x1):
+            _impact(y, f0, jac, pt, cst, gc, i1, i2, f_ext, h, 0.0, 1.0, hist, head, back, piped, half, fm, jm, k1, y1, yn, ym)
         _project(yn, prm)
         fault = _healthy(yn)
         if fault != 0.0:
@@ -187,22 +301,25 @@ def advance(state, hist, prm, i1, i2, f_ext, h, n_sub, diag):
 
 
 @njit
-def _impact(y, f0, jac, pt, cst, gc, i1, i2, f_ext, h, hist, head, back, piped, half, fm, jm, k1, y1, yn, ym):
-    """Redo the step y -> yn, in which the rod crosses a stop, as two partial steps that
-    meet at the impact (rare, so not inlined: keeps the compiled hot loop small)."""
+def _impact(y, f0, jac, pt, cst, gc, i1, i2, f_ext, h, s0, ds, hist, head, back, piped, half, fm, jm, k1, y1, yn, ym):
+    """Redo the (sub)step y -> yn from t_n + s0 h of size ds h, in which the rod crosses a
+    stop, as two partial steps that meet at the impact (rare, so not inlined: keeps the
+    compiled hot loop small). f0, jac: f(y) and its Jacobian estimate; ym is overwritten."""
     x0 = y[L.X]
     x1 = yn[L.X]
     stop = -half if x1 < -half < x0 else half
     theta = min(max((stop - x0) / (x1 - x0), 1e-3), 1.0)
-    _ros2(y, f0, jac, pt, cst, gc, i1, i2, f_ext, theta * h, theta, hist, head, back - theta, piped, k1, y1, ym)
+    s_hit = s0 + theta * ds
+    _ros2(y, f0, jac, pt, cst, gc, i1, i2, f_ext, theta * ds * h, s_hit, hist, head, back - s_hit, piped, k1, y1, ym)
     ym[L.X] = stop  # inelastic impact exactly at the stop
     if (stop < 0.0 and ym[L.V] < 0.0) or (stop > 0.0 and ym[L.V] > 0.0):
         ym[L.V] = 0.0
     if theta < 1.0:
-        # the remainder starts at t_n + theta h; its stage 2 is at t_n + h
-        dl = _lookup(hist, head, back - theta, ym[L.XS1], ym[L.XS2], theta) if piped else (0.0, 0.0)
+        # the remainder starts at t_n + s_hit h; its stage 2 is at t_n + (s0 + ds) h
+        dl = _lookup(hist, head, back - s_hit, ym[L.XS1], ym[L.XS2], s_hit) if piped else (0.0, 0.0)
         _stage(ym, pt, cst, gc, i1, i2, f_ext, dl, piped, fm, jm, False)
-        _ros2(ym, fm, jm, pt, cst, gc, i1, i2, f_ext, (1.0 - theta) * h, 1.0, hist, head, back - 1.0, piped, k1, y1, yn)
+        _ros2(ym, fm, jm, pt, cst, gc, i1, i2, f_ext, (1.0 - theta) * ds * h, s0 + ds, hist, head, back - s0 - ds,
+              piped, k1, y1, yn)
     else:
         for k in range(L.NY):
             yn[k] = ym[k]

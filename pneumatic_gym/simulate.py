@@ -12,7 +12,7 @@ from .integrator import advance
 from .params import ActuatorParams
 from .state import _check_range, empty_history, initial_state
 
-DEFAULT_DT_S = 50e-6
+DEFAULT_DT_S = 100e-6
 """Default integration step [s]; see README "Numerics" for the accuracy study behind it."""
 
 Currents = Union[tuple, Callable[[float], tuple]]

@@ -26,16 +26,21 @@ def test_spool_settles_at_force_balance(params):
     assert tr.xs2[-1] == pytest.approx(-ks * 0.1 / (2 * k), rel=1e-6)
 
 
-def test_closed_adiabatic_chambers_keep_p_v_gamma(params):
-    p = closed_adiabatic(params)
-    tr = pg.simulate(p, 0.1, (0.0, 0.0), f_ext_n=lambda t: 30.0 if t < 0.03 else -10.0)
+def _p_v_gamma_drift(p, dt):
+    tr = pg.simulate(p, 0.1, (0.0, 0.0), f_ext_n=lambda t: 30.0 if t < 0.03 else -10.0, dt_s=dt)
     assert np.ptp(tr.x) > 0.01  # the piston really moved
     g = p.heat_capacity_ratio
     v1 = p.dead_volume_1_m3 + p.area_cap_m2 * (p.stroke_m / 2 + tr.x)
     v2 = p.dead_volume_2_m3 + p.area_annulus_m2 * (p.stroke_m / 2 - tr.x)
-    for pr, v in ((tr.p1, v1), (tr.p2, v2)):
-        inv = pr * v**g
-        assert np.max(np.abs(inv / inv[0] - 1)) < 1e-4
+    return max(np.max(np.abs(pr * v**g / (pr[0] * v[0] ** g) - 1)) for pr, v in ((tr.p1, v1), (tr.p2, v2)))
+
+
+def test_closed_adiabatic_chambers_keep_p_v_gamma(params):
+    """p V^gamma is invariant; the drift is the integration error, shrinking at second order."""
+    p = closed_adiabatic(params)
+    e1, e2 = _p_v_gamma_drift(p, 1e-4), _p_v_gamma_drift(p, 5e-5)
+    assert e1 < 1e-3
+    assert e1 / e2 > 3.0
 
 
 def _mass_error(p, dt):
@@ -124,13 +129,14 @@ def test_second_order_convergence(params):
     """Halving the step divides the error by about 4 (ROS2 is second order)."""
     p = params.replace(tube_length_m=0.0)  # smooth: no interpolated history, no impacts
     kw = dict(params=p, duration_s=0.03, currents_a=(0.3, -0.3), x0_m=-0.05, sample_dt_s=1e-3)
-    ref = pg.simulate(**kw, dt_s=1e-3 / 512)
+    # steps small enough that the local refinement (integrator.REFINE_*) never triggers
+    ref = pg.simulate(**kw, dt_s=1e-3 / 1024)
     errs = []
-    for dt in (1e-3 / 8, 1e-3 / 16, 1e-3 / 32):
+    for dt in (1e-3 / 32, 1e-3 / 64, 1e-3 / 128):
         tr = pg.simulate(**kw, dt_s=dt)
         errs.append(np.max(np.abs(tr.p1 - ref.p1)))
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
-    assert np.all((orders > 1.7) & (orders < 2.5)), orders
+    assert np.all((orders > 1.8) & (orders < 2.3)), orders
 
 
 def test_batch_kernels_match_single_bitwise(params):

@@ -256,9 +256,14 @@ def rhs_fast(y, prm, cst, gc, i1, i2, f_ext, xs_delayed, use_delayed, valve_diag
     dy = (0.0 if held else v, acc, zdot, pdot1, pdot2, tdot1, tdot2, y[L.VS1], as1, y[L.VS2], as2,
           c_sup1 + c_exh1 - l12, c_sup2 + c_exh2 + l12 - l2a,
           c_sup1 + c_sup2)  # the pipe stores no mass: what is drawn arrives
+    # the rod-bristle block: F_f = sigma0 z + sigma1 (v - rate z) + sigma2 v couples v and z
+    # stiffly (sigma1 * rate >> sigma0 when sliding); its off-diagonal entries follow the
+    # diagonal ones (J_NY = d(dv/dt)/dz, J_NY+1 = d(dz/dt)/dv; zero while held at a stop)
+    j_vz = 0.0 if held else -(sigma0 - sigma1 * z_rate) / mass
+    j_zv = 0.0 if held else dzdot_dv
     jac = (0.0, jac_v, -z_rate, min(jp1, 0.0), min(jp2, 0.0),
            -(mi1 + 2.0 * (gamma - 1.0) * mo1) / m1, -(mi2 + 2.0 * (gamma - 1.0) * mo2) / m2,
-           0.0, jac_s, 0.0, jac_s, 0.0, 0.0, 0.0)
+           0.0, jac_s, 0.0, jac_s, 0.0, 0.0, 0.0, j_vz, j_zv)
     # D_* order: friction, valve 1, valve 2, chamber 1, chamber 2, leak12, leak2a, contact, accel, supply
     aux = (f_f, valve1, valve2, c_sup1 + c_exh1, c_sup2 + c_exh2, l12, l2a, f_c, acc, c_sup1 + c_sup2)
     return dy, jac, aux

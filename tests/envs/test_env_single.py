@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from pneumatic_gym import ActuatorParams
+from pneumatic_gym import DEFAULT_DT_S, ActuatorParams
 from pneumatic_gym import layout as L
 from conftest import ENV_IDS, rollout
 
@@ -146,7 +146,7 @@ def test_obs_layout_and_scale_recover_si(env_id, make):
     assert np.allclose(si("prev_action"), np.asarray(info["currents_a"]), atol=1e-7)  # no latency when nominal
     if env_id == "ServoPneumaticForce-v0":
         assert si("force")[0] == pytest.approx(info["force_n"], rel=1e-6, abs=1e-6)
-    assert isinstance(u.nominal_params, ActuatorParams) and u.control_dt_s == 1e-3 and u.n_substeps == 20
+    assert isinstance(u.nominal_params, ActuatorParams) and u.control_dt_s == 1e-3 and u.n_substeps == round(1e-3 / DEFAULT_DT_S)
 
 
 def test_optional_fields(make):
