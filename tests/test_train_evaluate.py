@@ -115,3 +115,16 @@ def test_killed_run_resumes_from_checkpoint(tmp_path):
     train.main(["--resume", str(runs / "k"), "--total-timesteps", str(done + 256), "--progress-bar", "false"])
     assert json.loads(state.read_text())["num_timesteps"] == done + 256
     assert (runs / "k/model.zip").exists()
+
+
+def test_evaluate_without_arguments_uses_shipped_policy(tmp_path):
+    from agents.loading import shipped_policies
+
+    out = tmp_path / "bench"
+    evaluate.main(["--out", str(out), "--n-per-kind", "1", "--n-random-plants", "0", "--n-steps", "40",
+                   "--figures", "false", "--progress-bar", "false"])
+    summary = json.loads((out / "summary.json").read_text())
+    expected = {"pid"} | {p.name for p in shipped_policies()}
+    assert set(summary["agents"]) == expected
+    if len(expected) == 1:
+        assert any("no policy is shipped" in n for n in summary["notes"])

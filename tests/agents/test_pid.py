@@ -109,14 +109,14 @@ def test_tuned_pid_holds_a_step_on_the_nominal_plant():
     pol = PIDPolicy.from_env(env)
     p = env.unwrapped.nominal_params
     assert pol.pid.deadband == pytest.approx(deadband_current_a(p) / 0.5)
-    obs, _ = env.reset(seed=0, options={"x0_m": 0.0, "reference": {"values": np.full(2100, 0.02)}})
+    obs, _ = env.reset(seed=0, options={"x0_m": -0.06, "reference": {"values": np.full(2100, 0.06)}})
     start = True
-    for _ in range(600):
+    for _ in range(1500):
         act, _ = pol.predict(obs, episode_start=np.array([start]))
         start = False
         obs, _, term, _, info = env.step(act)
         assert not term
-    assert abs(info["x_m"] - 0.02) < 1e-3  # within 1 mm after 0.6 s
+    assert abs(info["x_m"] - 0.06) < 2e-3  # a 120 mm step, settled to 2 mm after 1.5 s
     # a new episode resets the controller: the first action again sees no integral
     obs, _ = env.reset(seed=0, options={"x0_m": 0.0, "reference": {"values": np.full(2100, 0.0)}})
     act, _ = pol.predict(obs, episode_start=np.array([True]))
