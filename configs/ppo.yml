@@ -3,7 +3,7 @@
 # stable_baselines3.PPO(...). Control step 1 ms: gamma 0.99 looks ~0.1 s ahead.
 ServoPneumatic-v0:
   n_envs: 64  # serial batch kernel (agents/training.py): ~7k env steps/s with PPO on one core
-  total_timesteps: 4_000_000
+  total_timesteps: 2_600_000
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
   # air_weight 0.02: the PID's air rate (~2e-7 kg/step) costs 0.04/step, about a 5 mm error
@@ -19,7 +19,11 @@ ServoPneumatic-v0:
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
-  policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -1.0}
+  # gSDE: white action noise at 1 kHz is filtered away by the slow spools; noise held for
+  # 32 steps (32 ms) explores. Without it (trial 2) PPO stayed at the valves-shut policy.
+  use_sde: true
+  sde_sample_freq: 32
+  policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -2.0}
 
 ServoPneumaticForce-v0:
   n_envs: 32
