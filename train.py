@@ -50,7 +50,7 @@ class Args:
     checkpoint_freq: int = 50_000
     """atomic checkpoint every this many env steps (0 = only at the end)"""
     torch_threads: int = 1
-    """torch CPU threads (1: the env batch is the parallel part)"""
+    """torch CPU threads (1: one core per training process; the env batch runs serially)"""
     progress_bar: bool = True
     """show a progress bar"""
 

@@ -11,7 +11,9 @@ A run folder ``runs/<name>/`` holds
 | evaluations.csv, tb/      | periodic evaluation results, TensorBoard logs               |
 
 Every file is written to a temporary name and moved with ``os.replace``, so a run killed at
-any moment leaves either the previous or the new file, never half of one.
+any moment leaves either the previous or the new file, never half of one. ``--resume``
+restores model, optimizer state, normalizer statistics, SAC's replay buffer and the step
+count; the envs start new episodes (seeded ``seed + steps done``).
 """
 from __future__ import annotations
 
@@ -75,7 +77,7 @@ def versions() -> dict[str, str]:
             "torch": str(torch.__version__), "numpy": str(np.__version__)}
 
 
-def _callbacks(run: Path, eval_env, eval_freq: int, eval_episodes: int, checkpoint_freq: int, n_envs: int):
+def _callbacks(run: Path, eval_env, eval_freq: int, eval_episodes: int, checkpoint_freq: int):
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.evaluation import evaluate_policy
     from stable_baselines3.common.vec_env import sync_envs_normalization
@@ -164,6 +166,7 @@ def train(cfg: dict[str, Any], run: Path, resume: bool = False, progress_bar: bo
         if (ck / "last_replay_buffer.pkl").exists():
             model.load_replay_buffer(str(ck / "last_replay_buffer.pkl"))
         done = int(state["num_timesteps"])
+        venv.seed(seed + done)  # fresh episodes, not a replay of the first ones
     else:
         venv = VecNormalize(venv, gamma=hp.get("gamma", 0.99), **norm)
         model = algo(hp.get("policy", "MlpPolicy"), venv, seed=seed, verbose=0, device="cpu",
@@ -173,7 +176,7 @@ def train(cfg: dict[str, Any], run: Path, resume: bool = False, progress_bar: bo
     remaining = int(hp["total_timesteps"]) - done
     if remaining > 0:
         cb = _callbacks(run, eval_env, int(args["eval_freq"]), int(args["eval_episodes"]),
-                        int(args["checkpoint_freq"]), hp["n_envs"])
+                        int(args["checkpoint_freq"]))
         model.learn(remaining, callback=cb, progress_bar=progress_bar, reset_num_timesteps=not state,
                     tb_log_name="run")
         save_checkpoint(run, model, cb.best)

@@ -26,15 +26,15 @@ ServoPneumatic-v0:
   policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -2.0}
 
 ServoPneumaticForce-v0:
-  n_envs: 32
+  n_envs: 64
   total_timesteps: 3_000_000
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
-  env_kwargs: {randomize: true}
+  env_kwargs: {randomize: true, air_weight: 0.02}
   eval_env_kwargs: {}
   learning_rate: 3.0e-4
   n_steps: 256
-  batch_size: 2048
+  batch_size: 4096
   n_epochs: 5
   gamma: 0.99
   gae_lambda: 0.95
@@ -42,4 +42,7 @@ ServoPneumaticForce-v0:
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
-  policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -1.0}
+  # gSDE as for the position task (not yet trained on this task)
+  use_sde: true
+  sde_sample_freq: 32
+  policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -2.0}
