@@ -22,5 +22,19 @@ def test_same_result_in_two_processes():
     assert _run("-c", SNIPPET) == _run("-c", SNIPPET)
 
 
+ENV_SNIPPET = """
+import gymnasium as gym, numpy as np, pneumatic_gym
+for env_id in ("ServoPneumatic-v0", "ServoPneumaticForce-v0"):
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    for _ in range(20):
+        env.step(env.action_space.sample())
+    venv = gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point")
+    venv.reset(seed=0)
+    venv.step(np.zeros((3, 2), np.float32))
+"""
+
+
 def test_public_api_is_warning_free():
     _run("-W", "error", "-c", SNIPPET)
+    _run("-W", "error", "-c", ENV_SNIPPET)

@@ -128,3 +128,14 @@ def test_evaluate_without_arguments_uses_shipped_policy(tmp_path):
     assert set(summary["agents"]) == expected
     if len(expected) == 1:
         assert any("no policy is shipped" in n for n in summary["notes"])
+
+
+def test_evaluate_is_deterministic(tmp_path):
+    """The same suite gives bit-identical numbers on a second run (issue: reliability)."""
+    outs = []
+    for k in range(2):
+        out = tmp_path / f"run{k}"
+        evaluate.main(["--agents", "pid", "--out", str(out), "--n-per-kind", "1", "--n-random-plants", "1",
+                       "--n-steps", "60", "--figures", "false", "--progress-bar", "false"])
+        outs.append(json.loads((out / "scenarios.json").read_text()))
+    assert outs[0] == outs[1]
