@@ -5,17 +5,17 @@ args:
   runs_dir: runs
   resume: null
   seed: 1
-  total_timesteps: null
+  total_timesteps: 8000000
   n_envs: null
   config_dir: null
-  eval_freq: 500000
+  eval_freq: 1000000
   eval_episodes: 4
-  checkpoint_freq: 500000
+  checkpoint_freq: 1000000
   torch_threads: 1
   progress_bar: false
 hyperparams:
   n_envs: 64
-  total_timesteps: 2600000
+  total_timesteps: 8000000
   policy: MlpPolicy
   normalize:
     norm_obs: true
@@ -50,11 +50,11 @@ versions:
   stable_baselines3: 2.9.2
   torch: 2.13.0+cpu
   numpy: 2.4.6
-physics_fingerprint: 6ec2f2987402d726
-created: '2026-12-14T00:58:51'
-provenance: 'trial training of issue 4 (third trial; the first two used no gSDE):
-  `python train.py --algo ppo --name ppo_pos_trial3 --eval-freq 500000 --eval-episodes
-  4 --checkpoint-freq 500000 --progress-bar false` with configs/ppo.yml as committed
-  alongside (seed 1), 2,605,056 env steps, 2 min 5 s wall on the shared 2-core
-  machine (one process, 1 torch thread). model.zip is the final model; vecnormalize.pkl
-  its observation statistics.'
+physics_fingerprint: db8d5a5c5d7554d0
+created: '2026-12-14T01:08:51'
+provenance: '`python train.py --algo ppo --name ppo_pos_final --total-timesteps 8000000
+  --eval-freq 1000000 --checkpoint-freq 1000000 --progress-bar false` with configs/ppo.yml
+  as committed (seed 1, PPO + gSDE, 64 envs of ServoPneumatic-v0 with domain randomization,
+  serial batch kernel): 8,000,000 env steps, 3 min 53 s wall on this 2-core machine
+  (one process, 1 torch thread; the PID tuner ran on the other core). model.zip is
+  the final model, vecnormalize.pkl its observation statistics.'
