@@ -101,7 +101,7 @@ def resolve(args: Args) -> tuple[dict, Path, bool]:
 
 def main(argv=None) -> Path:
     args = cli.parse(Args, argv, description=__doc__)
-    from agents.training import train, write_config
+    from agents.training import RunFolderError, train, write_config
 
     try:
         cfg, run, resuming = resolve(args)
@@ -109,7 +109,10 @@ def main(argv=None) -> Path:
         raise SystemExit(f"train.py: error: {exc}")
     if not resuming:
         write_config(run, cfg)
-    path = train(cfg, run, resume=resuming, progress_bar=cfg["args"]["progress_bar"] and args.progress_bar)
+    try:
+        path = train(cfg, run, resume=resuming, progress_bar=cfg["args"]["progress_bar"] and args.progress_bar)
+    except RunFolderError as exc:
+        raise SystemExit(f"train.py: error: {exc}")
     print(f"model: {path}\nnormalizer: {run / 'vecnormalize.pkl'}\nconfig: {run / 'config.yaml'}")
     return path
 

@@ -124,9 +124,22 @@ def _callbacks(run: Path, eval_env, eval_freq: int, eval_episodes: int, checkpoi
     return RunCallback()
 
 
+class RunFolderError(ValueError):
+    """A run folder whose checkpoint cannot be resumed (damaged or incomplete)."""
+
+
 def _read_state(run: Path) -> dict | None:
+    """The resume point, or None; a damaged state.json is a clear ValueError."""
     path = run / CHECKPOINT_DIR / STATE_FILE
-    return json.loads(path.read_text()) if path.exists() else None
+    if not path.exists():
+        return None
+    try:
+        state = json.loads(path.read_text())
+        int(state["num_timesteps"])
+    except (ValueError, KeyError, TypeError) as exc:
+        raise RunFolderError(f"{path}: damaged checkpoint state ({exc}); delete {path.parent} to restart "
+                         "the run from scratch") from exc
+    return state
 
 
 def save_checkpoint(run: Path, model, best: float) -> None:
@@ -161,10 +174,14 @@ def train(cfg: dict[str, Any], run: Path, resume: bool = False, progress_bar: bo
     state = _read_state(run) if resume else None
     if state:
         ck = run / CHECKPOINT_DIR
-        venv = VecNormalize.load(str(ck / "last_vecnormalize.pkl"), venv)
-        model = algo.load(str(ck / "last.zip"), env=venv, tensorboard_log=str(run / "tb"), device="cpu")
-        if (ck / "last_replay_buffer.pkl").exists():
-            model.load_replay_buffer(str(ck / "last_replay_buffer.pkl"))
+        try:
+            venv = VecNormalize.load(str(ck / "last_vecnormalize.pkl"), venv)
+            model = algo.load(str(ck / "last.zip"), env=venv, tensorboard_log=str(run / "tb"), device="cpu")
+            if (ck / "last_replay_buffer.pkl").exists():
+                model.load_replay_buffer(str(ck / "last_replay_buffer.pkl"))
+        except Exception as exc:  # truncated zip/pickle, wrong algorithm, missing file
+            raise RunFolderError(f"{ck}: cannot load the checkpoint ({type(exc).__name__}: {exc}); "
+                             f"delete {ck} to restart the run from scratch") from exc
         done = int(state["num_timesteps"])
         venv.seed(seed + done)  # fresh episodes, not a replay of the first ones
     else:

@@ -139,3 +139,21 @@ def test_evaluate_is_deterministic(tmp_path):
                        "--n-steps", "60", "--figures", "false", "--progress-bar", "false"])
         outs.append(json.loads((out / "scenarios.json").read_text()))
     assert outs[0] == outs[1]
+
+
+@pytest.mark.parametrize("victim, needle", [("checkpoints/last.zip", "cannot load the checkpoint"),
+                                            ("checkpoints/state.json", "damaged checkpoint state"),
+                                            ("model.zip", "model.zip")])
+def test_corrupt_run_folder_gets_a_clear_error(tmp_path, victim, needle):
+    cfg = _configs(tmp_path, "ppo")
+    runs = tmp_path / "runs"
+    train.main(["--config-dir", str(cfg), "--runs-dir", str(runs), "--name", "r", *FAST])
+    target = runs / "r" / victim
+    assert target.exists()
+    target.write_bytes(target.read_bytes()[: max(1, target.stat().st_size // 3)])  # truncated write
+    with pytest.raises(SystemExit, match=needle):
+        if victim == "model.zip":
+            evaluate.main([str(runs / "r"), "--out", str(tmp_path / "o"), "--n-per-kind", "1",
+                           "--n-random-plants", "0", "--n-steps", "20", "--figures", "false", "--progress-bar", "false"])
+        else:
+            train.main(["--resume", str(runs / "r"), "--total-timesteps", "512", "--progress-bar", "false"])
