@@ -6,9 +6,16 @@ from pathlib import Path
 ROOT = Path(__file__).parents[1]
 
 SNIPPET = """
-import hashlib, numpy as np, pneumatic_gym as pg
+import hashlib, gymnasium as gym, numpy as np, pneumatic_gym as pg
 tr = pg.simulate(**pg.paper_scenarios()["h"])
-print(hashlib.sha256(np.stack([tr.x, tr.v, tr.p1, tr.p2, tr.T1, tr.T2]).tobytes()).hexdigest())
+h = hashlib.sha256(np.stack([tr.x, tr.v, tr.p1, tr.p2, tr.T1, tr.T2]).tobytes())
+env = gym.make("ServoPneumatic-v0")  # randomized plant, noise and reference, all from the seed
+obs, _ = env.reset(seed=7)
+rng = np.random.default_rng(7)
+for _ in range(300):
+    obs, r, *_ = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+    h.update(obs.tobytes() + np.float64(r).tobytes())
+print(h.hexdigest())
 """
 
 
