@@ -31,9 +31,10 @@ def test_human_mode_runs_headless():
 def test_record_video(tmp_path):
     from gymnasium.wrappers import RecordVideo
 
-    env = RecordVideo(gym.make("ServoPneumatic-v0", render_mode="rgb_array", max_episode_steps=10), str(tmp_path))
+    videos = tmp_path / "videos"
+    env = RecordVideo(gym.make("ServoPneumatic-v0", render_mode="rgb_array", max_episode_steps=10), str(videos))
     env.reset(seed=0)
     for _ in range(10):
         env.step(np.zeros(2, np.float32))
     env.close()
-    assert list(tmp_path.glob("*.mp4"))
+    assert list(videos.glob("*.mp4"))
