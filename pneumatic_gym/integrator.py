@@ -82,9 +82,8 @@ def _lookup(hist, head, back, xs1_stage, xs2_stage, stage_frac):
 
 
 @njit_inline
-def _project(y, prm):
-    """Inelastic hard stops for the rod, travel limits for the spools."""
-    half = 0.5 * prm[L.K_STROKE]
+def _project_rod(y, half):
+    """Inelastic hard stops: the rod is put back on its stroke and its inward velocity zeroed."""
     if y[L.X] <= -half:
         y[L.X] = -half
         if y[L.V] < 0.0:
@@ -93,6 +92,12 @@ def _project(y, prm):
         y[L.X] = half
         if y[L.V] > 0.0:
             y[L.V] = 0.0
+
+
+@njit_inline
+def _project(y, prm):
+    """Inelastic hard stops for the rod, travel limits for the spools."""
+    _project_rod(y, 0.5 * prm[L.K_STROKE])
     xs_max = prm[L.K_XSMAX]
     for ix, iv in ((L.XS1, L.VS1), (L.XS2, L.VS2)):
         if y[ix] >= xs_max:
@@ -213,18 +218,6 @@ def _refine(y, pt, cst, gc, i1, i2, f_ext, h, hist, head, back, piped, half, n, 
             _impact(ys, fs, js, pt, cst, gc, i1, i2, f_ext, h, s0, ds, hist, head, back, piped, half,
                     fm, jm, k1, y1, yn, ym)
         _project_rod(yn, half)
-
-
-@njit_inline
-def _project_rod(y, half):
-    if y[L.X] <= -half:
-        y[L.X] = -half
-        if y[L.V] < 0.0:
-            y[L.V] = 0.0
-    elif y[L.X] >= half:
-        y[L.X] = half
-        if y[L.V] > 0.0:
-            y[L.V] = 0.0
 
 
 @njit
