@@ -1,6 +1,7 @@
 """Benchmark agents on the fixed suite and compare them with the tuned PID.
 
-    python evaluate.py                                  # the shipped policy (if any) vs the PID
+    python evaluate.py                                  # the shipped position policy (if any) vs the PID
+    python evaluate.py --env-id ServoPneumaticForce-v0  # the shipped force policy (if any) vs the PID
     python evaluate.py runs/ppo_pos                     # a run folder (model + normalizer)
     python evaluate.py --agents runs/ppo_pos/checkpoints/last.zip,pid --out results/cmp
     python evaluate.py --agents pid --env-id ServoPneumaticForce-v0
@@ -28,7 +29,7 @@ class Args:
     """Benchmark agents (pid, run folders, checkpoints) on the fixed suite."""
 
     agents: Optional[str] = None
-    """comma-separated: pid, run/policy folders, checkpoint .zip files (default: shipped policies + pid)"""
+    """comma-separated: pid, run/policy folders, checkpoint .zip files (default: the shipped policies of the --env-id task, position by default, + pid)"""
     env_id: Optional[str] = None
     """task (default: the agents' env id; ServoPneumatic-v0 for pid alone)"""
     out: str = "results/benchmark"
@@ -101,6 +102,14 @@ def main(argv=None) -> dict:
         loaded = [load_agent(s.strip(), args.env_id) for s in specs if s.strip() != "pid"]
     except (FileNotFoundError, ValueError) as exc:
         raise SystemExit(f"evaluate.py: error: {exc}")
+    if not args.agents:  # shipped policies: those of the requested task (position by default)
+        task_id = args.env_id or "ServoPneumatic-v0"
+        kept = [(n, e, a) for n, e, a in loaded if e == task_id]
+        specs = [s for s, (n, e, a) in zip(specs, loaded) if e == task_id]
+        loaded = kept
+        if not loaded and shipped:
+            notes.append(f"no policy for {task_id} is shipped in agents/policies/: benchmarking the PID alone")
+            print(f"note: {notes[-1]}", file=sys.stderr)
     env_ids = {e for _, e, _ in loaded}
     if args.env_id:
         bad = [n for n, e, _ in loaded if e != args.env_id]

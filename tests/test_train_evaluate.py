@@ -117,17 +117,21 @@ def test_killed_run_resumes_from_checkpoint(tmp_path):
     assert (runs / "k/model.zip").exists()
 
 
-def test_evaluate_without_arguments_uses_shipped_policy(tmp_path):
+@pytest.mark.parametrize("env_id", ["ServoPneumatic-v0", "ServoPneumaticForce-v0"])
+def test_evaluate_without_agents_uses_the_shipped_policies_of_the_task(tmp_path, env_id):
     from agents.loading import shipped_policies
 
     out = tmp_path / "bench"
-    evaluate.main(["--out", str(out), "--n-per-kind", "1", "--n-random-plants", "0", "--n-steps", "40",
-                   "--figures", "false", "--progress-bar", "false"])
+    argv = ["--out", str(out), "--n-per-kind", "1", "--n-random-plants", "0", "--n-steps", "40",
+            "--figures", "false", "--progress-bar", "false"]
+    evaluate.main(argv + (["--env-id", env_id] if env_id != "ServoPneumatic-v0" else []))
     summary = json.loads((out / "summary.json").read_text())
-    expected = {"pid"} | {p.name for p in shipped_policies()}
-    assert set(summary["agents"]) == expected
-    if len(expected) == 1:
-        assert any("no policy is shipped" in n for n in summary["notes"])
+    of_task = {p.name for p in shipped_policies()
+               if yaml.safe_load((p / "config.yaml").read_text())["args"]["env_id"] == env_id}
+    assert summary["env_id"] == env_id
+    assert set(summary["agents"]) == {"pid"} | of_task
+    if not of_task:
+        assert any("no policy" in n for n in summary["notes"])
 
 
 def test_evaluate_is_deterministic(tmp_path):
