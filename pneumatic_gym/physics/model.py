@@ -88,6 +88,18 @@ def _valve_flows(xs, r_h, p_w, n_p, cd_in, cd_ex, p_sup, k_sup, p_atm, k_atm, p,
 
 
 @njit
+def _through_pipe(sup, exh, g, p, t, length, d_t, cst, mu, gas_r):
+    """(supply-port, exhaust-port flow [kg/s], conductance) after the R&H attenuation of a
+    pipe to a chamber at p [Pa], t [K]; a closed valve (no flow, no conductance) has nothing
+    to attenuate, so the exp/log10 are skipped."""
+    if sup == 0.0 and exh == 0.0 and g == 0.0:
+        return sup, exh, g
+    att = attenuation_k(sup + exh, p, t, math.sqrt(cst[C_GR] * t), length, d_t, cst[C_PIPE_AREA],
+                        cst[C_PIPE_RLAM], cst[C_PIPE_ROUGH], cst[C_PIPE_FHI], mu, gas_r)
+    return att * sup, att * exh, g * att
+
+
+@njit
 def rhs(y, prm, gc, i1, i2, f_ext, xs_delayed, use_delayed, dy, jac, aux, valve_diag=False):
     """Time derivative dy of the state y; writes dy[NY], jac[NY] (diagonal estimate), aux.
 
@@ -164,21 +176,8 @@ def rhs_fast(y, prm, cst, gc, i1, i2, f_ext, xs_delayed, use_delayed, valve_diag
     if length > 0.0:
         mu = prm[L.K_MU]
         d_t = prm[L.K_DT]
-        # a closed valve (no flow, no conductance) has nothing to attenuate: skip exp/log10
-        if sup1 != 0.0 or exh1 != 0.0 or g1 != 0.0:
-            att1 = attenuation_k(sup1 + exh1, p1, t1, math.sqrt(cst[C_GR] * t1), length, d_t,
-                                 cst[C_PIPE_AREA], cst[C_PIPE_RLAM], cst[C_PIPE_ROUGH],
-                                 cst[C_PIPE_FHI], mu, gas_r)
-            c_sup1 = att1 * sup1
-            c_exh1 = att1 * exh1
-            g1 *= att1
-        if sup2 != 0.0 or exh2 != 0.0 or g2 != 0.0:
-            att2 = attenuation_k(sup2 + exh2, p2, t2, math.sqrt(cst[C_GR] * t2), length, d_t,
-                                 cst[C_PIPE_AREA], cst[C_PIPE_RLAM], cst[C_PIPE_ROUGH],
-                                 cst[C_PIPE_FHI], mu, gas_r)
-            c_sup2 = att2 * sup2
-            c_exh2 = att2 * exh2
-            g2 *= att2
+        c_sup1, c_exh1, g1 = _through_pipe(sup1, exh1, g1, p1, t1, length, d_t, cst, mu, gas_r)
+        c_sup2, c_exh2, g2 = _through_pipe(sup2, exh2, g2, p2, t2, length, d_t, cst, mu, gas_r)
 
     # seal leakage: piston seal 1 -> 2, rod seal 2 -> ambient
     cdl = prm[L.K_CDL]
