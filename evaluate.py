@@ -63,19 +63,19 @@ def stale_notes(env_id: str, gains_path: str, specs: list[str]) -> list[str]:
 
     import yaml
 
-    from agents.provenance import physics_fingerprint
+    from agents.provenance import FINGERPRINT_KEY, simulator_fingerprint
 
-    now, out = physics_fingerprint(), []
+    now, out = simulator_fingerprint(), []
     gp = Path(gains_path)
-    fp = json.loads(gp.read_text()).get(env_id, {}).get("physics_fingerprint") if gp.exists() else None
+    fp = json.loads(gp.read_text()).get(env_id, {}).get(FINGERPRINT_KEY) if gp.exists() else None
     if fp != now:
-        out.append(f"PID gains in {gp} were tuned on simulator sources {fp}, now {now}: re-run python -m agents.tune_pid")
+        out.append(f"PID gains in {gp} were tuned on simulator {fp}, now {now}: re-run python -m agents.tune_pid")
     for s in specs:
         cfg = Path(s) / "config.yaml"
         if cfg.exists():
-            fp = (yaml.safe_load(cfg.read_text()) or {}).get("physics_fingerprint")
+            fp = (yaml.safe_load(cfg.read_text()) or {}).get(FINGERPRINT_KEY)
             if fp != now:
-                out.append(f"{s} was trained on simulator sources {fp}, now {now}")
+                out.append(f"{s} was trained on simulator {fp}, now {now}")
     return out
 
 

@@ -75,7 +75,7 @@ class Args:
 
 def resolve(args: Args) -> tuple[dict, Path, bool]:
     """(resolved config, run folder, resuming?)."""
-    from agents.provenance import physics_fingerprint
+    from agents.provenance import FINGERPRINT_KEY, simulator_fingerprint
     from agents.training import read_config, versions
 
     if args.resume:
@@ -94,7 +94,7 @@ def resolve(args: Args) -> tuple[dict, Path, bool]:
     if (run / "config.yaml").exists():
         raise FileExistsError(f"{run} exists; pass --resume {run} to continue it or choose another --name")
     cfg = {"args": {**asdict(args), "name": name}, "hyperparams": hp, "versions": versions(),
-           "physics_fingerprint": physics_fingerprint(),
+           FINGERPRINT_KEY: simulator_fingerprint(),
            "created": time.strftime("%Y-%m-%dT%H:%M:%S")}
     return cfg, run, False
 

@@ -25,7 +25,7 @@ import numpy as np
 from agents import cli
 from agents.metrics import itae
 from agents.pid import DEFAULT_GAINS_PATH, PIDGains, PIDPolicy
-from agents.provenance import physics_fingerprint
+from agents.provenance import FINGERPRINT_KEY, simulator_fingerprint
 from agents.rollout import Episode, rollout
 
 ENV_IDS = ("ServoPneumatic-v0", "ServoPneumaticForce-v0")
@@ -148,13 +148,13 @@ def main(argv=None):
     args = cli.parse(Args, argv, description=__doc__)
     out = Path(args.out)
     data = json.loads(out.read_text()) if out.exists() else {}
-    fingerprint = physics_fingerprint()  # the sources the tuning runs on
+    fingerprint = simulator_fingerprint()  # the simulator the tuning runs on
     for env_id in (ENV_IDS if args.env_id == "all" else (args.env_id,)):
         print(f"tuning {env_id} ...", flush=True)
         entry = tune(env_id, args)
         entry["command"] = ("python -m agents.tune_pid " + " ".join(shlex.quote(a) for a in (argv or sys.argv[1:]))).strip()
         entry["date"] = time.strftime("%Y-%m-%dT%H:%M:%S")
-        entry["physics_fingerprint"] = fingerprint
+        entry[FINGERPRINT_KEY] = fingerprint
         data[env_id] = entry
         tmp = out.with_name(f".{out.name}.tmp")
         tmp.write_text(json.dumps(data, indent=2) + "\n")

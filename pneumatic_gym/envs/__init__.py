@@ -11,6 +11,15 @@ MAX_EPISODE_STEPS = 2000
 """Registered time limit: 2 s at the default control_dt_s = 1 ms."""
 
 ENV_IDS = {"ServoPneumatic-v0": "position", "ServoPneumaticForce-v0": "force"}
+"""The registry: every env id and its task (the one place that says which id is which task)."""
+
+
+def task_of(env_id: str) -> str:
+    """``"position"`` or ``"force"`` for a registered id; ValueError naming the valid ids otherwise."""
+    try:
+        return ENV_IDS[env_id]
+    except KeyError:
+        raise ValueError(f"env id {env_id!r}: valid {list(ENV_IDS)}") from None
 
 
 def register_envs() -> None:
@@ -43,4 +52,4 @@ def __getattr__(name):  # lazy: importing pneumatic_gym must not pull in the env
     raise AttributeError(name)
 
 
-__all__ = ["register_envs", "ENV_IDS", "MAX_EPISODE_STEPS", "ServoPneumaticEnv", "ServoPneumaticVectorEnv", "SB3VecEnv"]
+__all__ = ["register_envs", "ENV_IDS", "task_of", "MAX_EPISODE_STEPS", "ServoPneumaticEnv", "ServoPneumaticVectorEnv", "SB3VecEnv"]

@@ -50,7 +50,7 @@ versions:
   stable_baselines3: 2.9.2
   torch: 2.13.0+cpu
   numpy: 2.4.6
-physics_fingerprint: f47d739142c3fb56
+simulator_fingerprint: 19e14a83f02448c3
 created: '2026-12-14T01:33:27'
 provenance: '`python train.py --algo ppo --env-id ServoPneumaticForce-v0 --name ppo_force_final
   --total-timesteps 8000000 --eval-freq 1000000 --checkpoint-freq 1000000 --progress-bar
