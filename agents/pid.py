@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-DEFAULT_GAINS_PATH = Path(__file__).with_name("pid_gains.json")
+DEFAULT_GAINS_PATH = Path(__file__).resolve().parent / "gains" / "pid.json"
 DEFAULT_MAX_CURRENT_A = 0.5  # env contract: action +-1 = +-0.5 A
 
 
@@ -58,6 +58,15 @@ class PIDGains:
 
     def to_dict(self) -> dict[str, float]:
         return asdict(self)
+
+
+# log10 search box of the tuned fields per task (agents/tune.py); unit = m or N.
+# T_f >= 1 ms = one control step: a faster filter is no filter at all and the search then
+# finds knife-edge gains that fit the tuning references and limit-cycle elsewhere
+SEARCH = {
+    "position": {"kp": (0.0, 3.0), "ki": (-1.0, 3.0), "kd": (-3.0, 1.0), "derivative_filter_s": (-3.0, -1.5)},
+    "force": {"kp": (-3.0, 0.5), "ki": (-3.0, 1.5), "kd": (-5.0, -1.0), "derivative_filter_s": (-3.0, -1.5)},
+}
 
 
 def deadband_current_a(params) -> float:
@@ -115,6 +124,11 @@ class PID:
         return np.clip(np.sign(u) * out, -1.0, 1.0)
 
 
+def policy_from_env(env, gains: PIDGains) -> "PIDPolicy":
+    """The registry's constructor (agents/baselines.py)."""
+    return PIDPolicy.from_env(env, gains)
+
+
 def antagonistic(u: np.ndarray) -> np.ndarray:
     """Actions [n, 2] = (+u, -u): valve 1 feeds chamber 1 while valve 2 vents chamber 2."""
     u = np.asarray(u, dtype=np.float32)
@@ -122,10 +136,10 @@ def antagonistic(u: np.ndarray) -> np.ndarray:
 
 
 def load_gains(env_id: str, path: Path | str = DEFAULT_GAINS_PATH) -> PIDGains:
-    """The tuned gains of ``env_id`` from ``pid_gains.json`` (see agents/tune_pid.py)."""
+    """The tuned gains of ``env_id`` from ``agents/gains/pid.json`` (see agents/tune.py)."""
     path = Path(path)
     if not path.exists():
-        raise FileNotFoundError(f"{path}: no tuned PID gains; run `python -m agents.tune_pid`")
+        raise FileNotFoundError(f"{path}: no tuned PID gains; run `python -m agents.tune --controller pid`")
     data = json.loads(path.read_text())
     if env_id not in data:
         raise KeyError(f"{path}: no gains for {env_id!r}; tuned ids: {sorted(data)}")
@@ -156,7 +170,9 @@ class PIDPolicy:
         env_id = _env_id(env)
         if gains is None:
             gains = load_gains(env_id)
-        task_key = "force" if "Force" in env_id else "x"
+        from pneumatic_gym.envs import task_of
+
+        task_key = "force" if task_of(env_id) == "force" else "x"
         task = getattr(u, "spec_task", None)
         i_max = float(getattr(task, "max_current_a", DEFAULT_MAX_CURRENT_A))
         db = deadband_current_a(u.nominal_params) / i_max if use_deadband else 0.0
