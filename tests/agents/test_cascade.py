@@ -1,0 +1,136 @@
+"""Cascaded controller: the valve inversion against the simulator's forward valve model, the
+estimator against least squares on exact data, the predict interface, closed-loop holds."""
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import pneumatic_gym  # noqa: F401
+from agents import cascade_kernel as K
+from agents.cascade import START, CascadeGains, CascadePolicy, plant_constants
+from pneumatic_gym import ActuatorParams
+from pneumatic_gym.physics.orifice import gas_constants, orifice_flow
+from pneumatic_gym.physics.valve import port_area
+
+
+def _constants(p=None):
+    p = p or ActuatorParams.paper()
+    return p, plant_constants(p, 1e-3, 0.5, False)
+
+
+def _forward_flow(p, current_a, chamber_pa):
+    """The simulator's valve at the static spool position 2 k_s x_s = K_sol i: flow into the chamber."""
+    xs = p.solenoid_gain_n_per_a * current_a / (2 * p.spool_spring_n_per_m)
+    area = port_area(xs, p.port_radius_m, p.spool_half_width_m, p.port_count)
+    gc = gas_constants(p.heat_capacity_ratio, p.laminar_pressure_ratio)
+    r, gam = p.gas_constant_j_per_kg_k, p.heat_capacity_ratio
+    if xs > 0:
+        m, _, _ = orifice_flow(p.inlet_discharge_coeff * area, p.supply_pressure_pa, p.supply_temperature_k,
+                               chamber_pa, p.ambient_temperature_k, r, gam, gc)
+        return m
+    m, _, _ = orifice_flow(p.exhaust_discharge_coeff * area, chamber_pa, p.ambient_temperature_k,
+                           p.ambient_pressure_pa, p.ambient_temperature_k, r, gam, gc)
+    return -m
+
+
+@pytest.mark.parametrize("chamber_pa", [1.5e5, 3.0e5, 4.5e5, 6.5e5])
+@pytest.mark.parametrize("frac", [-0.8, -0.3, -0.05, 0.05, 0.3, 0.8])
+def test_valve_inversion_reproduces_the_requested_flow(chamber_pa, frac):
+    p, c = _constants()
+    gc = gas_constants(p.heat_capacity_ratio, p.laminar_pressure_ratio)
+    # the largest flow each way: ports fully open toward supply or exhaust
+    full = p.port_count * math.pi * p.port_radius_m ** 2
+    xs_max = p.spool_half_width_m + p.port_radius_m
+    i_full = 2 * p.spool_spring_n_per_m * xs_max / p.solenoid_gain_n_per_a
+    cap = _forward_flow(p, i_full if frac > 0 else -i_full, chamber_pa)
+    assert port_area(xs_max, p.port_radius_m, p.spool_half_width_m, p.port_count) == pytest.approx(full)
+    want = abs(frac) * abs(cap) * np.sign(frac)
+    i = K._valve_current(want, chamber_pa, c, gc, 1e-6)
+    assert np.sign(i) == np.sign(frac)
+    assert _forward_flow(p, i, chamber_pa) == pytest.approx(want, rel=1e-6)
+
+
+def test_valve_inversion_dead_band_and_ramp():
+    p, c = _constants()
+    gc = gas_constants(p.heat_capacity_ratio, p.laminar_pressure_ratio)
+    assert K._valve_current(0.0, 3e5, c, gc, 0.01) == 0.0
+    edge_current = 2 * p.spool_spring_n_per_m * (p.spool_half_width_m - p.port_radius_m) / p.solenoid_gain_n_per_a
+    tiny = K._valve_current(1e-9, 3e5, c, gc, 0.01)
+    assert 0.0 < tiny < edge_current  # inside the overlap: ramps to the port edge, opens nothing yet
+    # a flow the pressures cannot drive (exhausting a chamber at ambient) opens fully that way
+    xs_max = p.spool_half_width_m + p.port_radius_m
+    assert K._valve_current(-1e-6, p.ambient_pressure_pa, c, gc, 0.01) == pytest.approx(
+        -2 * p.spool_spring_n_per_m * xs_max / p.solenoid_gain_n_per_a)
+
+
+def test_rls_recovers_mass_friction_and_bias_from_exact_data():
+    st = np.zeros(K.NS)
+    for a in range(3):
+        st[K.S_P + 4 * a] = 1e9  # a flat prior: RLS then equals least squares
+    m_true, fc_true, b_true = 0.7, 1.9, -0.4
+    rng = np.random.default_rng(0)
+    for _ in range(400):
+        acc, v = rng.uniform(-20, 20), rng.uniform(-0.5, 0.5)
+        phi = (acc, math.tanh(v / 0.01), 1.0)
+        K._rls(st, *phi, m_true * phi[0] + fc_true * phi[1] + b_true * phi[2], 1.0)
+    assert (st[K.S_M], st[K.S_FC], st[K.S_B]) == pytest.approx((m_true, fc_true, b_true), rel=1e-6, abs=1e-9)
+
+
+def test_preview_interpolates_through_the_nodes():
+    meas = np.zeros(K.M_PREVIEW + 3)
+    meas[K.M_REF], meas[K.M_PREVIEW:] = 0.0, [1.0, 2.0, 5.0]
+    offsets = np.array([10, 20, 50])
+    assert [K._preview(meas, offsets, s) for s in (0.0, 5.0, 10.0, 15.0, 35.0, 80.0)] == pytest.approx(
+        [0.0, 0.5, 1.0, 1.5, 3.5, 5.0])
+
+
+def test_gains_validation_names_the_field():
+    with pytest.raises(ValueError, match="omega_rad_s"):
+        CascadeGains(omega_rad_s=0.0)
+    with pytest.raises(ValueError, match="mean_pressure_frac"):
+        CascadeGains(mean_pressure_frac=1.0)
+    with pytest.raises(ValueError, match="preview_lead_s"):
+        CascadeGains(preview_lead_s=0.2)
+
+
+@pytest.mark.parametrize("env_id", ["ServoPneumatic-v0", "ServoPneumaticForce-v0"])
+def test_predict_single_batched_and_reset(env_id):
+    task = "force" if "Force" in env_id else "position"
+    env = gym.make(env_id, randomize=False)
+    pol = CascadePolicy.from_env(env, CascadeGains(**START[task]))
+    obs, _ = env.reset(seed=0)
+    a1, state = pol.predict(obs, episode_start=np.array([True]))
+    assert a1.shape == (2,) and a1.dtype == np.float32 and state is None and np.all(np.abs(a1) <= 1)
+    batch = np.stack([obs, obs, obs])
+    a3, _ = pol.predict(batch, episode_start=np.ones(3, bool))
+    assert a3.shape == (3, 2)
+    np.testing.assert_array_equal(a3[0], a3[1])  # same observation, same fresh state, same action
+    for _ in range(20):
+        a3, _ = pol.predict(batch, episode_start=np.array([False, True, False]))
+    b, _ = pol.predict(batch[:1], episode_start=np.array([True]))  # a fresh controller on the same obs
+    np.testing.assert_array_equal(a3[1], b[0])  # env 1 restarted every step
+
+
+def _hold(env_id, options, n):
+    env = gym.make(env_id, randomize=False)
+    task = "force" if "Force" in env_id else "position"
+    pol = CascadePolicy.from_env(env, CascadeGains(**START[task]))
+    obs, _ = env.reset(seed=0, options=options)
+    start = True
+    for _ in range(n):
+        act, _ = pol.predict(obs, episode_start=np.array([start]))
+        start = False
+        obs, _, term, _, info = env.step(act)
+        assert not term
+    return info
+
+
+def test_hand_design_settles_a_position_step_on_the_nominal_plant():
+    info = _hold("ServoPneumatic-v0", {"x0_m": -0.06, "reference": {"values": np.full(2100, 0.06)}}, 1500)
+    assert abs(info["x_m"] - 0.06) < 1e-3  # a 120 mm step, within 1 mm after 1.5 s
+
+
+def test_hand_design_approaches_and_holds_a_contact_force_on_the_nominal_plant():
+    info = _hold("ServoPneumaticForce-v0", {"reference": {"values": np.full(2100, 15.0)}}, 1500)
+    assert abs(info["force_n"] - 15.0) < 0.5  # from a gap to 15 N within 0.5 N after 1.5 s
