@@ -1,16 +1,17 @@
-"""Benchmark agents on the fixed suite and compare them with the tuned PID.
+"""Benchmark agents on the fixed suite against the classical baselines.
 
-    python evaluate.py                                  # the shipped position policy (if any) vs the PID
-    python evaluate.py --env-id ServoPneumaticForce-v0  # the shipped force policy (if any) vs the PID
-    python evaluate.py runs/ppo_pos                     # a run folder (model + normalizer)
-    python evaluate.py --agents runs/ppo_pos/checkpoints/last.zip,pid --out results/cmp
-    python evaluate.py --agents pid --env-id ServoPneumaticForce-v0
+    python evaluate.py                                  # every tuned baseline + the shipped position policy
+    python evaluate.py --env-id ServoPneumaticForce-v0  # the same for the force task
+    python evaluate.py runs/ppo_pos                     # a run folder (model + normalizer) vs the PID
+    python evaluate.py --agents runs/ppo_pos/checkpoints/last.zip,cascade --out results/cmp
+    python evaluate.py --agents my_sb3.zip --env-id ServoPneumatic-v0 --vecnormalize my_vecnormalize.pkl
 
 The suite (agents/suite.py): each reference kind of the env's generator, seeded and held
 out, crossed with the nominal plant, the two corners of the randomization box and random
-held-out plants. The PID always runs too: every score is also reported as a ratio to its
-score on the same scenario. Writes report.md, summary.json, scenarios.{json,csv} and PNG
-figures to --out; prints the Markdown tables.
+held-out plants. The PID always runs (first): every score is also reported as a ratio to
+its score on the same scenario, and to the strongest classical baseline's (the baseline
+with the lowest mean ITAE). Writes report.md, summary.json, scenarios.{json,csv} and PNG
+figures to --out; prints the headline, per-plant and per-kind tables.
 """
 from __future__ import annotations
 
@@ -20,18 +21,19 @@ from pathlib import Path
 from typing import Optional
 
 from agents import cli
+from agents.baselines import GAINS_DIR
 
-ENV_IDS = ("ServoPneumatic-v0", "ServoPneumaticForce-v0")
+DEFAULT_ENV_ID = "ServoPneumatic-v0"
 
 
 @dataclass
 class Args:
-    """Benchmark agents (pid, run folders, checkpoints) on the fixed suite."""
+    """Benchmark agents (classical baselines, run folders, checkpoints, SB3 zips) on the fixed suite."""
 
     agents: Optional[str] = None
-    """comma-separated: pid, run/policy folders, checkpoint .zip files (default: the shipped policies of the --env-id task, position by default, + pid)"""
+    """comma-separated: baseline names (pid, cascade, ...), run/policy folders, model .zip files (default: every baseline tuned for the task + the shipped policies of the --env-id task); the PID always runs"""
     env_id: Optional[str] = None
-    """task (default: the agents' env id; ServoPneumatic-v0 for pid alone)"""
+    """task: ServoPneumatic-v0 or ServoPneumaticForce-v0 (default: the agents' env id, else ServoPneumatic-v0); required for a .zip trained outside train.py"""
     out: str = "results/benchmark"
     """output folder for report.md, summary.json, CSV/JSON and figures"""
     n_per_kind: int = 2
@@ -40,14 +42,18 @@ class Args:
     """held-out random plants besides nominal, hard and light (suite default 2)"""
     n_steps: Optional[int] = None
     """control steps per scenario (default: the registered episode length)"""
-    pid_gains: str = "agents/pid_gains.json"
-    """tuned PID gains (written by python -m agents.tune_pid)"""
+    gains_dir: str = str(GAINS_DIR)
+    """folder of the baselines' tuned gains, <name>.json (written by python -m agents.tune)"""
+    vecnormalize: Optional[str] = None
+    """VecNormalize pickle of the one .zip in --agents (for a model trained outside train.py)"""
     figures: bool = True
     """write PNG figures"""
     progress_bar: bool = True
     """show a progress bar"""
 
     def __post_init__(self):
+        from pneumatic_gym.envs import ENV_IDS
+
         if self.env_id is not None and self.env_id not in ENV_IDS:
             raise ValueError(f"--env-id {self.env_id!r}: valid {list(ENV_IDS)}")
         if self.n_per_kind < 1 or self.n_random_plants < 0:
@@ -57,26 +63,80 @@ class Args:
             raise ValueError(f"--n-steps = {self.n_steps}: must be >= 2")
 
 
-def stale_notes(env_id: str, gains_path: str, specs: list[str]) -> list[str]:
-    """Warnings for gains or models fitted on other simulator sources than the current ones."""
-    import json
-
+def stale_notes(env_id: str, gains_dir: str | Path, baselines: list[str], policies: list) -> list[str]:
+    """Warnings for gains or models fitted on another simulator behaviour than the current one:
+    every baseline's gains entry of ``env_id`` and every policy's config.yaml (``Loaded``)."""
     import yaml
 
+    from agents.baselines import get
     from agents.provenance import FINGERPRINT_KEY, simulator_fingerprint
 
     now, out = simulator_fingerprint(), []
-    gp = Path(gains_path)
-    fp = json.loads(gp.read_text()).get(env_id, {}).get(FINGERPRINT_KEY) if gp.exists() else None
-    if fp != now:
-        out.append(f"PID gains in {gp} were tuned on simulator {fp}, now {now}: re-run python -m agents.tune_pid")
-    for s in specs:
-        cfg = Path(s) / "config.yaml"
-        if cfg.exists():
-            fp = (yaml.safe_load(cfg.read_text()) or {}).get(FINGERPRINT_KEY)
-            if fp != now:
-                out.append(f"{s} was trained on simulator {fp}, now {now}")
+    for name in baselines:
+        b = get(name)
+        fp = b.entry(env_id, gains_dir).get(FINGERPRINT_KEY)
+        if fp != now:
+            out.append(f"{name} gains in {b.gains_path(gains_dir)} were tuned on simulator {fp}, now {now}: "
+                       f"re-run python -m agents.tune --controller {name}")
+    for p in policies:
+        if p.config is None:
+            out.append(f"{p.name}: no config.yaml beside the model, so its simulator fingerprint is unknown")
+            continue
+        fp = (yaml.safe_load(p.config.read_text()) or {}).get(FINGERPRINT_KEY)
+        if fp != now:
+            out.append(f"{p.name} ({p.config.parent}) was trained on simulator {fp}, now {now}")
     return out
+
+
+def _split_specs(args: Args) -> tuple[list[str], list[str]]:
+    """(baseline names, policy specs) of --agents, in the given order."""
+    from agents.baselines import BASELINES
+
+    specs = [s.strip() for s in (args.agents or "").split(",") if s.strip()]
+    return [s for s in specs if s in BASELINES], [s for s in specs if s not in BASELINES]
+
+
+def _load_policies(args: Args, specs: list[str], notes: list[str]) -> list:
+    from agents.loading import load_agent
+
+    zips = [s for s in specs if Path(s).suffix == ".zip"]
+    if args.vecnormalize is not None and len(zips) != 1:
+        raise ValueError(f"--vecnormalize is the normalizer of one .zip in --agents; got {len(zips)} .zip files")
+    loaded = [load_agent(s, args.env_id, vecnormalize=args.vecnormalize if s in zips else None) for s in specs]
+    for p in loaded:
+        if p.config is None and getattr(p.agent, "norm", None) is None:
+            notes.append(f"{p.name}: no VecNormalize statistics (--vecnormalize): it sees raw observations")
+    return loaded
+
+
+def _select(args: Args, notes: list[str]) -> tuple[str, list[str], list]:
+    """(env id, baseline names with the PID first, loaded policies) from the arguments."""
+    from agents.baselines import available
+    from agents.loading import load_agent, shipped_policies
+
+    baselines, specs = _split_specs(args)
+    if args.agents:
+        policies = _load_policies(args, specs, notes)
+    else:  # the shipped policies of the requested task and every tuned baseline
+        env_id = args.env_id or DEFAULT_ENV_ID
+        shipped = shipped_policies()
+        policies = [p for p in (load_agent(str(s)) for s in shipped) if p.env_id == env_id]
+        if not policies:
+            where = "" if not shipped else f" for {env_id}"
+            notes.append(f"no policy{where} is shipped in agents/policies/: benchmarking the baselines alone")
+        baselines = [b.name for b in available(env_id, args.gains_dir)]
+    env_ids = {p.env_id for p in policies}
+    if args.env_id:
+        bad = [p.name for p in policies if p.env_id != args.env_id]
+        if bad:
+            raise ValueError(f"{bad} were trained on another task than --env-id {args.env_id}")
+        env_id = args.env_id
+    elif len(env_ids) > 1:
+        raise ValueError(f"agents of different tasks {sorted(env_ids)}; evaluate them separately")
+    else:
+        env_id = env_ids.pop() if env_ids else DEFAULT_ENV_ID
+    baselines = ["pid"] + [b for b in dict.fromkeys(baselines) if b != "pid"]
+    return env_id, baselines, policies
 
 
 def main(argv=None) -> dict:
@@ -86,67 +146,48 @@ def main(argv=None) -> dict:
     args = cli.parse(Args, argv, description=__doc__)
     import gymnasium as gym
 
-    from agents.benchmark import aggregate, markdown, run_benchmark, write_outputs
-    from agents.loading import load_agent, shipped_policies
+    from agents.benchmark import run_benchmark, summarize
+    from agents.loading import load_baseline
+    from agents.report import markdown, write_outputs
     from agents.suite import build_suite
+    from pneumatic_gym.envs import task_of
 
-    notes = []
-    specs = [s for s in (args.agents.split(",") if args.agents else []) if s.strip()]
-    if not specs:
-        shipped = shipped_policies()
-        specs = [str(p) for p in shipped]
-        if not shipped:
-            notes.append("no policy is shipped in agents/policies/ yet: benchmarking the PID alone")
-            print(f"note: {notes[-1]}", file=sys.stderr)
+    notes: list[str] = []
     try:
-        loaded = [load_agent(s.strip(), args.env_id) for s in specs if s.strip() != "pid"]
-    except (FileNotFoundError, ValueError) as exc:
-        raise SystemExit(f"evaluate.py: error: {exc}")
-    if not args.agents:  # shipped policies: those of the requested task (position by default)
-        task_id = args.env_id or "ServoPneumatic-v0"
-        kept = [(n, e, a) for n, e, a in loaded if e == task_id]
-        specs = [s for s, (n, e, a) in zip(specs, loaded) if e == task_id]
-        loaded = kept
-        if not loaded and shipped:
-            notes.append(f"no policy for {task_id} is shipped in agents/policies/: benchmarking the PID alone")
-            print(f"note: {notes[-1]}", file=sys.stderr)
-    env_ids = {e for _, e, _ in loaded}
-    if args.env_id:
-        bad = [n for n, e, _ in loaded if e != args.env_id]
-        if bad:
-            raise SystemExit(f"evaluate.py: error: {bad} were trained on another task than --env-id {args.env_id}")
-        env_id = args.env_id
-    elif len(env_ids) > 1:
-        raise SystemExit(f"evaluate.py: error: agents of different tasks {sorted(env_ids)}; evaluate them separately")
-    else:
-        env_id = env_ids.pop() if env_ids else "ServoPneumatic-v0"
-    try:
-        pid = load_agent("pid", env_id, args.pid_gains)
-    except (FileNotFoundError, KeyError) as exc:
-        raise SystemExit(f"evaluate.py: error: {exc}")
-    for note in stale_notes(env_id, args.pid_gains, specs):
-        notes.append(note)
-        print(f"warning: {note}", file=sys.stderr)
-    agents = [(pid[0], pid[2])] + [(n, a) for n, _, a in loaded]
-    names = [n for n, _ in agents]
+        env_id, baseline_names, policies = _select(args, notes)
+        baselines = [load_baseline(b, env_id, args.gains_dir) for b in baseline_names]
+        stale = stale_notes(env_id, args.gains_dir, baseline_names, policies)
+    except (FileNotFoundError, KeyError, ValueError) as exc:
+        msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        raise SystemExit(f"evaluate.py: error: {msg}")
+    for level, lines in (("note", notes), ("warning", stale)):
+        for line in lines:
+            print(f"{level}: {line}", file=sys.stderr)
+    notes += stale
+    agents = baselines + policies
+    names = [a.name for a in agents]
     if len(set(names)) != len(names):
         raise SystemExit(f"evaluate.py: error: duplicate agent names {names}")
 
     env = gym.make(env_id, randomize=False)
     dt_s, n_steps = float(env.unwrapped.control_dt_s), args.n_steps or env.spec.max_episode_steps
     env.close()
-    task = "force" if "Force" in env_id else "position"
+    task = task_of(env_id)
     scenarios = build_suite(env_id, args.n_per_kind, args.n_random_plants)
-    result = run_benchmark(agents, env_id, scenarios, n_steps, dt_s, progress=args.progress_bar)
-    result["aggregate"] = {n: aggregate(result["rows"][n], result["rows"]["pid"]) for n in names}
+    result = run_benchmark([(a.name, a.agent) for a in agents], env_id, scenarios, n_steps, dt_s,
+                           progress=args.progress_bar)
+    result["aggregate"], best = summarize(result["rows"], {a.name: a.kind for a in agents},
+                                          {a.name: a.label for a in agents})
+    result["strongest_baseline"] = best
     out = Path(args.out)
-    write_outputs(result, out, env_id, task, scenarios, "pid", notes)
+    header = f"## Benchmark: {env_id}, {len(scenarios)} scenarios x {n_steps} steps"
+    write_outputs(result, out, env_id, task, scenarios, best, notes, header)
     if args.figures:
         from agents.plots import write_figures
 
         write_figures(result, scenarios, task, dt_s, out)
-    print(f"## Benchmark: {env_id}, {len(scenarios)} scenarios x {n_steps} steps\n")
-    print(markdown(result, task, "pid"))
+    print(f"{header}\n")
+    print(markdown(result, task, best))
     print(f"\nwritten to {out}/ (summary.json, report.md, scenarios.csv, scenarios.json, figures)")
     return result
 

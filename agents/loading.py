@@ -1,17 +1,34 @@
-"""Load what ``evaluate.py`` can benchmark: ``pid``, a run folder, a checkpoint, a shipped policy.
+"""Load what ``evaluate.py`` can benchmark: a classical baseline, a run folder, a checkpoint,
+a shipped policy or an SB3 ``.zip`` trained elsewhere.
 
-Every loader returns ``(name, env_id, agent)`` where ``agent.predict(obs, state,
-episode_start, deterministic)`` takes raw env observations; an SB3 model is wrapped with the
-VecNormalize statistics saved beside it, so evaluation sees exactly what training saw.
+Every loader returns a :class:`Loaded` whose ``agent.predict(obs, state, episode_start,
+deterministic)`` takes raw env observations; an SB3 model is wrapped with its VecNormalize
+statistics (saved beside it, or given), so evaluation sees exactly what training saw.
 """
 from __future__ import annotations
 
 import pickle
+from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
 
 POLICY_DIR = Path(__file__).resolve().parent / "policies"
+
+
+@dataclass
+class Loaded:
+    name: str
+    """agent name in reports"""
+    env_id: str
+    agent: object
+    """has SB3's predict(obs, state, episode_start, deterministic)"""
+    kind: str
+    """"baseline" (classical controller) or "policy" (learned)"""
+    label: str
+    """one line for the report: what the agent is and where it came from"""
+    config: Path | None = None
+    """the run's config.yaml (provenance), None for baselines and external models"""
 
 
 class NormalizedModel:
@@ -25,6 +42,14 @@ class NormalizedModel:
         return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
 
 
+def _shown(path: Path) -> str:
+    """``path`` relative to the working directory when below it (shorter report lines)."""
+    try:
+        return str(Path(path).resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
+
+
 def _load_model(model_path: Path, algo: str | None):
     from agents.config import ALGOS, algo_class
 
@@ -32,57 +57,99 @@ def _load_model(model_path: Path, algo: str | None):
     errors = []
     for a in algos:
         try:
-            return algo_class(a).load(str(model_path), device="cpu")
+            return a, algo_class(a).load(str(model_path), device="cpu")
         except Exception as exc:  # wrong algorithm class: try the next
             errors.append(f"{a}: {exc}")
     raise ValueError(f"{model_path}: not a loadable SB3 model ({'; '.join(errors)})")
 
 
-def _load_norm(path: Path):
+def _load_norm(path: Path, required: bool = False):
     if not path.exists():
+        if required:
+            raise FileNotFoundError(f"{path}: no such VecNormalize file")
         return None
-    with path.open("rb") as fh:
-        norm = pickle.load(fh)
+    try:
+        with path.open("rb") as fh:
+            norm = pickle.load(fh)
+    except Exception as exc:  # truncated file, other pickle, missing class ...
+        raise ValueError(f"{path}: cannot load the VecNormalize pickle ({type(exc).__name__}: {exc})") from None
+    if not hasattr(norm, "normalize_obs"):
+        raise ValueError(f"{path}: not a VecNormalize pickle (got {type(norm).__name__})")
     norm.training = False
     return norm
 
 
-def load_run(run: Path | str, which: str = "model"):
+def _read_cfg(cfg_path: Path) -> tuple[str, str]:
+    cfg = yaml.safe_load(cfg_path.read_text())
+    try:
+        return cfg["args"]["algo"], cfg["args"]["env_id"]
+    except (KeyError, TypeError):
+        raise ValueError(f"{cfg_path}: missing args.algo / args.env_id") from None
+
+
+def _check_obs(model, norm, env_id: str, source: Path) -> None:
+    """An outside model must read this task's observation (else predict fails mid-benchmark)."""
+    import gymnasium as gym
+
+    env = gym.make(env_id, randomize=False)
+    want = tuple(env.observation_space.shape)
+    env.close()
+    got = tuple(getattr(model.observation_space, "shape", ()) or ())
+    if got != want:
+        raise ValueError(f"{source}: the model observes shape {got}, {env_id} gives {want}")
+    mean = getattr(getattr(norm, "obs_rms", None), "mean", None)
+    if mean is not None and tuple(mean.shape) != want:
+        raise ValueError(f"{source}: VecNormalize statistics of shape {tuple(mean.shape)}, {env_id} gives {want}")
+
+
+def load_run(run: Path | str, which: str = "model") -> Loaded:
     """A run folder (``which``: model or best_model) or a shipped policy folder."""
     run = Path(run)
     cfg_path = run / "config.yaml"
     if not cfg_path.exists():
         raise FileNotFoundError(f"{run}: not a run/policy folder (no config.yaml)")
-    cfg = yaml.safe_load(cfg_path.read_text())
-    try:
-        algo, env_id = cfg["args"]["algo"], cfg["args"]["env_id"]
-    except (KeyError, TypeError):
-        raise ValueError(f"{cfg_path}: missing args.algo / args.env_id") from None
+    algo, env_id = _read_cfg(cfg_path)
     model_path = run / f"{which}.zip"
     if not model_path.exists():
         ck = run / "checkpoints" / "last.zip"
         if which == "model" and ck.exists():  # an unfinished run: use its checkpoint
-            return load_checkpoint(ck, algo, env_id, name=run.name)
+            return load_checkpoint(ck, env_id=env_id, name=run.name)
         raise FileNotFoundError(f"{model_path} not found")
     norm_name = "vecnormalize.pkl" if which == "model" else "best_vecnormalize.pkl"
-    return run.name, env_id, NormalizedModel(_load_model(model_path, algo), _load_norm(run / norm_name))
+    _, model = _load_model(model_path, algo)
+    return Loaded(run.name, env_id, NormalizedModel(model, _load_norm(run / norm_name)), "policy",
+                  f"{algo.upper()} policy, {_shown(model_path)}", cfg_path)
 
 
-def load_checkpoint(path: Path | str, algo: str | None = None, env_id: str | None = None, name: str | None = None):
-    """A checkpoint zip; its normalizer is ``<stem>_vecnormalize.pkl`` beside it (or the run's)."""
+def load_checkpoint(path: Path | str, env_id: str | None = None, name: str | None = None,
+                    vecnormalize: Path | str | None = None) -> Loaded:
+    """A checkpoint zip of a run (its normalizer: ``<stem>_vecnormalize.pkl`` beside it, or
+    the run's), or an SB3 zip trained outside train.py: then ``env_id`` is required and
+    ``vecnormalize`` names its VecNormalize pickle (none: raw observations; a pickle beside
+    it is not guessed)."""
     path = Path(path)
     if not path.exists():
-        raise FileNotFoundError(f"{path}: no such checkpoint")
+        raise FileNotFoundError(f"{path}: no such model file")
     run = path.parent.parent if path.parent.name == "checkpoints" else path.parent
-    if (algo is None or env_id is None) and (run / "config.yaml").exists():
-        cfg = yaml.safe_load((run / "config.yaml").read_text())
-        algo, env_id = algo or cfg["args"]["algo"], env_id or cfg["args"]["env_id"]
-    if env_id is None:
-        raise ValueError(f"{path}: cannot tell the env id; no config.yaml in {run}")
-    norm = path.with_name(f"{path.stem}_vecnormalize.pkl")
-    if not norm.exists():
-        norm = run / "vecnormalize.pkl"
-    return name or f"{run.name}:{path.stem}", env_id, NormalizedModel(_load_model(path, algo), _load_norm(norm))
+    cfg_path = run / "config.yaml"
+    algo = None
+    if cfg_path.exists():
+        algo, env_id = _read_cfg(cfg_path)  # the task it was trained on (evaluate.py checks --env-id)
+    elif env_id is None:
+        raise ValueError(f"{path}: cannot tell the env id (no config.yaml in {run}); pass --env-id")
+    if vecnormalize is not None:
+        norm = _load_norm(Path(vecnormalize), required=True)
+    elif cfg_path.exists():  # a run's checkpoint: the normalizer train.py saved with it
+        beside = path.with_name(f"{path.stem}_vecnormalize.pkl")
+        norm = _load_norm(beside if beside.exists() else run / "vecnormalize.pkl")
+    else:  # an outside model: no guessing which pickle belongs to it
+        norm = None
+    algo, model = _load_model(path, algo)
+    if not cfg_path.exists():
+        _check_obs(model, norm, env_id, path)
+    label = f"{algo.upper()} policy, {_shown(path)}" + (f" + {_shown(vecnormalize)}" if vecnormalize else "")
+    return Loaded(name or f"{run.name}:{path.stem}", env_id, NormalizedModel(model, norm), "policy", label,
+                  cfg_path if cfg_path.exists() else None)
 
 
 def shipped_policies() -> list[Path]:
@@ -92,25 +159,35 @@ def shipped_policies() -> list[Path]:
     return sorted(p for p in POLICY_DIR.iterdir() if (p / "config.yaml").exists() and (p / "model.zip").exists())
 
 
-def load_agent(spec: str, env_id: str | None = None, pid_gains: Path | str | None = None):
-    """``pid`` (needs env_id; gains from ``pid_gains`` or agents/pid_gains.json), a run/policy
-    folder, or a checkpoint .zip."""
-    if spec == "pid":
-        import gymnasium as gym
+def load_baseline(name: str, env_id: str, gains_dir: Path | str | None = None) -> Loaded:
+    """A classical baseline of agents/baselines.py with its tuned gains of ``env_id``."""
+    import gymnasium as gym
 
-        from agents.pid import DEFAULT_GAINS_PATH, PIDPolicy, load_gains
+    from agents.baselines import get
 
+    b = get(name)
+    gains = b.gains(env_id, gains_dir)  # FileNotFoundError / KeyError name the gains file
+    env = gym.make(env_id, randomize=False)
+    try:
+        return Loaded(name, env_id, b.policy(env, gains), "baseline", b.label)
+    finally:
+        env.close()
+
+
+def load_agent(spec: str, env_id: str | None = None, gains_dir: Path | str | None = None,
+               vecnormalize: Path | str | None = None) -> Loaded:
+    """A baseline name (needs ``env_id``; gains from ``gains_dir``, default agents/gains), a
+    run/policy folder, or a .zip (a run's checkpoint, or an outside model with ``env_id``)."""
+    from agents.baselines import BASELINES
+
+    if spec in BASELINES:
         if env_id is None:
-            raise ValueError("agent 'pid' needs --env-id")
-        gains = load_gains(env_id, pid_gains or DEFAULT_GAINS_PATH)
-        env = gym.make(env_id, randomize=False)
-        try:
-            return "pid", env_id, PIDPolicy.from_env(env, gains)
-        finally:
-            env.close()
+            raise ValueError(f"agent {spec!r} needs --env-id")
+        return load_baseline(spec, env_id, gains_dir)
     p = Path(spec)
     if p.is_dir():
         return load_run(p)
     if p.suffix == ".zip":
-        return load_checkpoint(p)
-    raise ValueError(f"agent {spec!r}: expected 'pid', a run folder (with config.yaml) or a checkpoint .zip")
+        return load_checkpoint(p, env_id, vecnormalize=vecnormalize)
+    raise ValueError(f"agent {spec!r}: expected a baseline ({', '.join(BASELINES)}), a run folder "
+                     f"(with config.yaml) or a model .zip")

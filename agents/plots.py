@@ -1,12 +1,25 @@
-"""Benchmark figures: tracking traces of representative scenarios and a comparison chart."""
+"""Benchmark figures: tracking traces and a comparison chart.
+
+* ``trace_<agent>_<scenario>.png``: every controller alone on each of ``PER_AGENT`` (a step
+  and a sine on the hard plant: the cases that separate controllers);
+* ``trace_<scenario>.png``: the agents side by side on each of ``REPRESENTATIVE``;
+* ``comparison.png``: every metric's geometric-mean ratio to the PID.
+"""
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
 
 REPRESENTATIVE = ("multistep-0/nominal", "sine-0/hard", "chirp-0/rand-0", "scurve-0/light")
+PER_AGENT = ("step-0/hard", "sine-0/hard")
+
+
+def _slug(s: str) -> str:
+    """A file-name-safe form of an agent or scenario name ("run:last" -> "run-last")."""
+    return re.sub(r"[^A-Za-z0-9_.-]+", "-", s.replace("/", "_"))
 
 
 def _plt():
@@ -72,9 +85,15 @@ def comparison_figure(aggregate: dict, path: Path) -> None:
 def write_figures(result: dict, scenarios, task: str, dt_s: float, out: Path) -> list[Path]:
     names = [s.name for s in scenarios]
     paths = []
+    for rep in PER_AGENT:
+        if rep in names:
+            for a in result["traces"]:
+                p = out / f"trace_{_slug(a)}_{_slug(rep)}.png"
+                trace_figure(rep, {a: result["traces"][a]}, names.index(rep), task, dt_s, p)
+                paths.append(p)
     for rep in REPRESENTATIVE:
         if rep in names:
-            p = out / f"trace_{rep.replace('/', '_')}.png"
+            p = out / f"trace_{_slug(rep)}.png"
             trace_figure(rep, result["traces"], names.index(rep), task, dt_s, p)
             paths.append(p)
     if len(result["aggregate"]) > 1:

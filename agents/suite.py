@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pneumatic_gym.envs import task_of
 from pneumatic_gym.envs.randomization import RANDOMIZED_FIELDS, RandomizationRanges, randomize_params
 from pneumatic_gym.envs.references import KINDS, sample_reference
 from pneumatic_gym.envs.servo_env import make_spec
@@ -77,7 +78,7 @@ def _hard_sensor_seed(env_kwargs: dict, seed0: int) -> int:
 
 def build_suite(env_id: str, n_per_kind: int = N_PER_KIND, n_random_plants: int = N_RANDOM_PLANTS) -> list[Scenario]:
     """The scenarios of ``env_id`` (deterministic: same list on every machine)."""
-    force = "Force" in env_id
+    force = task_of(env_id) == "force"
     spec = make_spec(task="force" if force else "position", randomize=True)
     nom, ranges = spec.nominal_params, spec.ranges
     lo, hi = spec.ref_range

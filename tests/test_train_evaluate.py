@@ -119,6 +119,7 @@ def test_killed_run_resumes_from_checkpoint(tmp_path):
 
 @pytest.mark.parametrize("env_id", ["ServoPneumatic-v0", "ServoPneumaticForce-v0"])
 def test_evaluate_without_agents_uses_the_shipped_policies_of_the_task(tmp_path, env_id):
+    from agents.baselines import available
     from agents.loading import shipped_policies
 
     out = tmp_path / "bench"
@@ -129,7 +130,9 @@ def test_evaluate_without_agents_uses_the_shipped_policies_of_the_task(tmp_path,
     of_task = {p.name for p in shipped_policies()
                if yaml.safe_load((p / "config.yaml").read_text())["args"]["env_id"] == env_id}
     assert summary["env_id"] == env_id
-    assert set(summary["agents"]) == {"pid"} | of_task
+    tuned = [b.name for b in available(env_id)]  # every baseline with gains for the task, the PID first
+    assert list(summary["agents"])[:len(tuned)] == tuned and tuned[0] == "pid"
+    assert set(summary["agents"]) == set(tuned) | of_task
     if not of_task:
         assert any("no policy" in n for n in summary["notes"])
 
