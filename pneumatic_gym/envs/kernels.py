@@ -20,8 +20,8 @@ NI = 3
 F_MAIR = 0
 NF0 = 1
 # cfg[] entries
-C_IMAX, C_WTRACK, C_WRATE, C_WAIR, C_EMAX, C_AIRKG, C_FORCE, C_BOUND = range(8)
-NC = 8
+C_IMAX, C_WTRACK, C_WRATE, C_WAIR, C_EMAX, C_AIRKG, C_FORCE, C_BOUND, C_KERNEL, C_KSCALE = range(10)
+NC = 10
 # out[N, NO] columns
 O_TRACK, O_RATE, O_AIR, O_REWARD, O_X, O_V, O_REF, O_ERR, O_FORCE, O_AIRKG, O_P1, O_P2, O_I1, O_I2, O_FAULT = range(15)
 NO = 15
@@ -97,7 +97,10 @@ def post_step(states, diags, currents, refs, noise, ring, ints, envf, offsets, s
             obs[i, j] = min(max(r[sel[j]] * inv[j], -bound), bound)
         # reward terms (true state, not the noisy measurement)
         err = ref - y_true
-        track = cfg[C_WTRACK] * max(0.0, 1.0 - abs(err) / cfg[C_EMAX])
+        lin = max(0.0, 1.0 - abs(err) / cfg[C_EMAX])
+        if cfg[C_KERNEL] > 0.0:  # the sharp kernel (off by default: then exactly the linear term)
+            lin = (1.0 - cfg[C_KERNEL]) * lin + cfg[C_KERNEL] * np.exp(-abs(err) / cfg[C_KSCALE])
+        track = cfg[C_WTRACK] * lin
         da1 = ring[i, head, 0] - ring[i, prev, 0]
         da2 = ring[i, head, 1] - ring[i, prev, 1]
         rate = -cfg[C_WRATE] * 0.5 * (da1 * da1 + da2 * da2)

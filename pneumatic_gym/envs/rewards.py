@@ -3,15 +3,18 @@
 Per control step, from the *true* state (not the noisy measurement)::
 
     e        = ref - y                        y = rod position x [m] or contact force [N]
-    tracking = w_track * max(0, 1 - |e| / e_max)             in [0, w_track]
+    tracking = w_track * ((1 - b) max(0, 1 - |e| / e_max) + b exp(-|e| / e_k))   in [0, w_track]
     rate     = -w_rate * ((a1 - a1') ** 2 + (a2 - a2') ** 2) / 2   a, a' = this, last action in [-1, 1]
     air      = -w_air * m_air / (mdot_ref * control_dt_s)    m_air = supply air drawn this step [kg]
     reward   = tracking + rate + air                         (exactly; a test checks it)
 
 ``e_max`` is the usable stroke (position) or the top of the force range (force), so the
 tracking term is an L1 error with a constant slope and is never negative: an early end
-forfeits reward, so no termination penalty is needed and none exists. The previous action
-at reset is 0 (valves closed).
+forfeits reward, so no termination penalty is needed and none exists. The optional sharp
+kernel (weight b = ``tracking_kernel_weight``, width e_k = ``tracking_kernel_scale``, in the
+task's unit) keeps the reward informative at the millimetre (or sub-newton) scale, where the
+linear term is almost flat; b = 0 (the default) is the linear term alone, bit for bit. The
+previous action at reset is 0 (valves closed).
 """
 from __future__ import annotations
 
@@ -29,12 +32,21 @@ class RewardWeights:
     tracking: float = 1.0
     action_rate: float = 0.01
     air: float = 0.0
+    kernel: float = 0.0
+    """share b of the tracking weight on the sharp kernel exp(-|e| / kernel_scale), in [0, 1]"""
+    kernel_scale: float = 0.002
+    """width e_k of the sharp kernel, in the task's unit (m or N)"""
 
     def __post_init__(self) -> None:
-        for name in ("tracking", "action_rate", "air"):
+        for name in ("tracking", "action_rate", "air", "kernel"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
                 raise ValueError(f"{name} weight = {v!r}: need a finite number >= 0")
+        if self.kernel > 1:
+            raise ValueError(f"tracking_kernel_weight = {self.kernel!r}: valid [0, 1]")
+        v = self.kernel_scale
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+            raise ValueError(f"tracking_kernel_scale = {v!r}: need a finite number > 0 (m or N)")
 
 
 TERM_NAMES = ("tracking", "action_rate", "air")

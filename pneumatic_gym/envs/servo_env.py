@@ -21,7 +21,8 @@ def make_spec(task="position", control_dt_s=1e-3, sim_dt_s=DEFAULT_DT_S, max_cur
               ranges=None, reference=None, reference_duration_s=2.0, preview_steps=(10, 20, 50),
               stroke_margin_m=0.01, force_range_n=(2.0, 30.0), contact_position_m=0.0,
               contact_stiffness_n_per_m=2.0e4, contact_damping_n_s_per_m=20.0, approach_gap_m=0.005,
-              tracking_weight=1.0, action_rate_weight=0.01, air_weight=0.0, include_temperatures=False,
+              tracking_weight=1.0, action_rate_weight=0.01, air_weight=0.0, tracking_kernel_weight=0.0,
+              tracking_kernel_scale=0.002, include_temperatures=False,
               include_spools=False, include_privileged=False, nominal_params=None) -> TaskSpec:
     """The env kwargs (see the Arguments table of :class:`ServoPneumaticEnv`) -> :class:`TaskSpec`."""
     return TaskSpec(
@@ -32,7 +33,8 @@ def make_spec(task="position", control_dt_s=1e-3, sim_dt_s=DEFAULT_DT_S, max_cur
         stroke_margin_m=stroke_margin_m, force_range_n=tuple(force_range_n), contact_position_m=contact_position_m,
         contact_stiffness_n_per_m=contact_stiffness_n_per_m, contact_damping_n_s_per_m=contact_damping_n_s_per_m,
         approach_gap_m=approach_gap_m,
-        weights=RewardWeights(tracking_weight, action_rate_weight, air_weight),
+        weights=RewardWeights(tracking_weight, action_rate_weight, air_weight, tracking_kernel_weight,
+                              tracking_kernel_scale),
         include_temperatures=include_temperatures, include_spools=include_spools,
         include_privileged=include_privileged, nominal_params=nominal_params)
 
@@ -105,8 +107,9 @@ class ServoPneumaticEnv(gym.Env):
 
     ## Rewards
     See ``rewards.py``: ``reward = tracking + action_rate + air`` with
-    ``tracking = tracking_weight * max(0, 1 - |ref - y| / e_max)`` ∈ [0, w] (y true position
-    or force; e_max the usable stroke or the force range top), ``action_rate =
+    ``tracking = tracking_weight * ((1 - b) max(0, 1 - |ref - y| / e_max) + b exp(-|ref - y| / e_k))``
+    ∈ [0, w] (y true position or force; e_max the usable stroke or the force range top; b =
+    ``tracking_kernel_weight``, default 0, e_k = ``tracking_kernel_scale``), ``action_rate =
     -action_rate_weight * mean((a - a_prev)^2)``, ``air = -air_weight * (supply air this step)
     / (1e-4 kg/s * control_dt_s)``. The terms are in ``info["reward_terms"]`` and sum exactly to
     the reward. Tracking is never negative, so ending early never pays.
@@ -147,6 +150,7 @@ class ServoPneumaticEnv(gym.Env):
     | contact_position_m, contact_stiffness_n_per_m, contact_damping_n_s_per_m | float | 0, 2e4, 20 | nominal environment (force task; m, N/m, N s/m) |
     | approach_gap_m             | float           | 0.005            | max start distance short of the contact (m) |
     | tracking_weight, action_rate_weight, air_weight | float | 1, 0.01, 0 | reward weights |
+    | tracking_kernel_weight, tracking_kernel_scale | float | 0, 0.002 | share and width (m or N) of the sharp tracking kernel |
     | include_temperatures, include_spools, include_privileged | bool | False | optional observation fields |
     | nominal_params             | ActuatorParams  | ActuatorParams.paper() | nominal actuator |
     | render_mode                | str             | None             | "rgb_array" or "human" |

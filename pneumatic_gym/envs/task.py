@@ -158,6 +158,7 @@ class TaskSpec:
         c[K.C_AIRKG] = AIR_REFERENCE_FLOW_KG_PER_S * self.control_dt_s
         c[K.C_FORCE] = 1.0 if self.task == "force" else 0.0
         c[K.C_BOUND] = OBS_BOUND
+        c[K.C_KERNEL], c[K.C_KSCALE] = w.kernel, w.kernel_scale
         return c
 
 

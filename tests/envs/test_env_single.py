@@ -72,6 +72,29 @@ def test_reward_is_sum_of_terms(env_id, actions, make):
         assert key in info
 
 
+@pytest.mark.parametrize("kernel", [0.0, 0.6])
+def test_tracking_term_matches_its_formula(env_id, actions, make, kernel):
+    """tracking = w ((1 - b) max(0, 1 - |e| / e_max) + b exp(-|e| / e_k)) from the true error in info."""
+    scale = 0.003 if env_id == "ServoPneumatic-v0" else 0.7
+    env = make(env_id, tracking_weight=1.5, tracking_kernel_weight=kernel, tracking_kernel_scale=scale)
+    env.reset(seed=2)
+    spec = env.unwrapped.spec_task
+    lo, hi = spec.ref_range
+    e_max = hi if spec.task == "force" else hi - lo
+    for a in actions:
+        _, _, _, _, info = env.step(a)
+        e = abs(info["error"])
+        want = 1.5 * ((1 - kernel) * max(0.0, 1 - e / e_max) + kernel * np.exp(-e / scale))
+        assert info["reward_terms"]["tracking"] == pytest.approx(want, rel=1e-12, abs=1e-15)
+
+
+def test_kernel_options_are_validated(make):
+    with pytest.raises(ValueError, match="tracking_kernel_weight"):
+        make("ServoPneumatic-v0", tracking_kernel_weight=1.5)
+    with pytest.raises(ValueError, match="tracking_kernel_scale"):
+        make("ServoPneumatic-v0", tracking_kernel_scale=0.0)
+
+
 def test_actions_clipped_and_scaled(make):
     env = make("ServoPneumatic-v0", randomize=False)
     env.reset(seed=0)
