@@ -18,7 +18,7 @@ from typing import Optional
 from agents import cli
 from agents.config import ALGOS, CONFIG_DIR, ConfigError, load_hyperparams, validate
 
-ENV_IDS = ("ServoPneumatic-v0", "ServoPneumaticForce-v0")
+from pneumatic_gym.envs import ENV_IDS
 
 
 @dataclass
@@ -89,6 +89,10 @@ def resolve(args: Args) -> tuple[dict, Path, bool]:
         if getattr(args, key) is not None:
             hp[key] = getattr(args, key)
     validate(hp, args.algo, where="CLI overrides")
+    if hp.get("residual") and "gains" not in hp["residual"]:  # freeze the baseline the policy corrects
+        from agents.baselines import get
+
+        hp["residual"] = {**hp["residual"], "gains": get(hp["residual"]["base"]).entry(args.env_id)["gains"]}
     name = args.name or f"{args.env_id}__{args.algo}__{args.seed}__{int(time.time())}"
     run = Path(args.runs_dir) / name
     if (run / "config.yaml").exists():

@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass, fields
 import numpy as np
 
 from . import cascade_kernel as K
-from .pid import _env_id, _unwrapped
+from .pid import _unwrapped
 
 
 @dataclass(frozen=True)
@@ -162,12 +162,9 @@ class CascadePolicy:
 
     @classmethod
     def from_env(cls, env, gains: CascadeGains) -> "CascadePolicy":
-        from pneumatic_gym.envs import task_of
-
         u = _unwrapped(env)
         task = u.spec_task
-        c = plant_constants(u.nominal_params, float(u.control_dt_s), float(task.max_current_a),
-                            task_of(_env_id(env)) == "force")
+        c = plant_constants(u.nominal_params, float(u.control_dt_s), float(task.max_current_a), task.task == "force")
         return cls(gains, u.obs_layout, u.obs_scale, c, task.preview_steps)
 
     def _alloc(self, n: int):

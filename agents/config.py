@@ -21,6 +21,8 @@ RUNNER_KEYS = {
     "normalize": "VecNormalize kwargs, e.g. {norm_obs: true, norm_reward: true}",
     "env_kwargs": "keyword arguments of gym.make for the training env",
     "eval_env_kwargs": "overrides of env_kwargs for the periodic evaluation env",
+    "residual": "residual RL on a baseline: {base: cascade, scale: (0, 2]} (agents/residual.py); train.py "
+                "copies the baseline's tuned gains in as 'gains'",
 }
 _ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu", "gelu")
 
@@ -69,6 +71,15 @@ def validate(hp: dict[str, Any], algo: str, where: str = "config") -> None:
     if unknown:
         raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)}; runner keys {sorted(RUNNER_KEYS)}, "
                           f"{algo.upper()} arguments {sorted(allowed)}")
+    res = hp.get("residual")
+    if res is not None:
+        from .baselines import BASELINES
+
+        if not isinstance(res, dict) or res.get("base") not in BASELINES or set(res) - {"base", "scale", "gains"}:
+            raise ConfigError(f"{where}: residual = {res!r}; {RUNNER_KEYS['residual']}, base in {list(BASELINES)}")
+        sc = res.get("scale", 1.0)
+        if isinstance(sc, bool) or not isinstance(sc, (int, float)) or not 0 < sc <= 2:
+            raise ConfigError(f"{where}: residual.scale = {sc!r}; valid (0, 2]")
     act = (hp.get("policy_kwargs") or {}).get("activation_fn")
     if act is not None and act not in _ACTIVATIONS:
         raise ConfigError(f"{where}: policy_kwargs.activation_fn = {act!r}; valid {list(_ACTIVATIONS)}")

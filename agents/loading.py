@@ -117,8 +117,26 @@ def load_run(run: Path | str, which: str = "model") -> Loaded:
         raise FileNotFoundError(f"{model_path} not found")
     norm_name = "vecnormalize.pkl" if which == "model" else "best_vecnormalize.pkl"
     _, model = _load_model(model_path, algo)
-    return Loaded(run.name, env_id, NormalizedModel(model, _load_norm(run / norm_name)), "policy",
-                  f"{algo.upper()} policy, {_shown(model_path)}", cfg_path)
+    agent, label = NormalizedModel(model, _load_norm(run / norm_name)), f"{algo.upper()} policy, {_shown(model_path)}"
+    agent, label = _with_residual(agent, label, cfg_path, env_id)
+    return Loaded(run.name, env_id, agent, "policy", label, cfg_path)
+
+
+def _with_residual(agent, label: str, cfg_path: Path, env_id: str):
+    """Wrap a residual policy (config hyperparams.residual) with the baseline it was trained on."""
+    res = (yaml.safe_load(cfg_path.read_text()).get("hyperparams") or {}).get("residual")
+    if not res:
+        return agent, label
+    import gymnasium as gym
+
+    from .residual import ResidualAgent, base_policy
+
+    env = gym.make(env_id, randomize=False)
+    try:
+        base = base_policy(env, res["base"], res["gains"])
+    finally:
+        env.close()
+    return ResidualAgent(base, agent, float(res.get("scale", 1.0))), f"{label} (residual on {res['base']})"
 
 
 def load_checkpoint(path: Path | str, env_id: str | None = None, name: str | None = None,
@@ -148,7 +166,10 @@ def load_checkpoint(path: Path | str, env_id: str | None = None, name: str | Non
     if not cfg_path.exists():
         _check_obs(model, norm, env_id, path)
     label = f"{algo.upper()} policy, {_shown(path)}" + (f" + {_shown(vecnormalize)}" if vecnormalize else "")
-    return Loaded(name or f"{run.name}:{path.stem}", env_id, NormalizedModel(model, norm), "policy", label,
+    agent = NormalizedModel(model, norm)
+    if cfg_path.exists():
+        agent, label = _with_residual(agent, label, cfg_path, env_id)
+    return Loaded(name or f"{run.name}:{path.stem}", env_id, agent, "policy", label,
                   cfg_path if cfg_path.exists() else None)
 
 

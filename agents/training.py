@@ -34,7 +34,7 @@ CHECKPOINT_DIR = "checkpoints"
 STATE_FILE = "state.json"
 
 
-def make_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict | None = None):
+def make_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict | None = None, residual: dict | None = None):
     """SB3 VecEnv over the package's native batched env (one numba call per batch step)."""
     import pneumatic_gym  # noqa: F401  (registers the ids)
     from pneumatic_gym.envs.sb3 import SB3VecEnv
@@ -43,7 +43,12 @@ def make_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict | None = 
     kw = {"parallel": False, **(env_kwargs or {})}  # one core: numba's parallel launch costs more than it saves
     venv = SB3VecEnv(env_id, num_envs=n_envs, **kw)
     venv.seed(seed)  # sub-env i gets seed + i at the first reset
-    return VecMonitor(venv)  # episode returns/lengths for the logs and evaluate_policy
+    venv = VecMonitor(venv)  # episode returns/lengths for the logs and evaluate_policy
+    if residual:
+        from .residual import residual_vec_env
+
+        venv = residual_vec_env(venv, residual["base"], residual["gains"], float(residual.get("scale", 1.0)))
+    return venv
 
 
 def atomic_write_text(path: Path, text: str) -> None:
@@ -167,9 +172,9 @@ def train(cfg: dict[str, Any], run: Path, resume: bool = False, progress_bar: bo
     env_id, seed = args["env_id"], int(args["seed"])
     run.mkdir(parents=True, exist_ok=True)
     (run / "tb").mkdir(exist_ok=True)
-    venv = make_vec_env(env_id, hp["n_envs"], seed, hp.get("env_kwargs"))
+    venv = make_vec_env(env_id, hp["n_envs"], seed, hp.get("env_kwargs"), hp.get("residual"))
     eval_kwargs = {**(hp.get("env_kwargs") or {}), **(hp.get("eval_env_kwargs") or {})}
-    eval_env = make_vec_env(env_id, 1, seed + 10_000, eval_kwargs)  # its own seeds: unseen episodes
+    eval_env = make_vec_env(env_id, 1, seed + 10_000, eval_kwargs, hp.get("residual"))  # unseen episodes
     norm = dict(hp.get("normalize") or {})
     state = _read_state(run) if resume else None
     if state:

@@ -35,6 +35,7 @@ class SB3VecEnv(VecEnv):
     obs_scale = property(lambda self: self.venv.obs_scale)
     nominal_params = property(lambda self: self.venv.nominal_params)
     control_dt_s = property(lambda self: self.venv.control_dt_s)
+    spec_task = property(lambda self: self.venv.spec_task)  # the task spec (preview, current range, task)
 
     def reset(self):
         seeds = None if all(s is None for s in self._seeds) else [

@@ -1,0 +1,69 @@
+"""Residual RL: a learned correction on top of a classical baseline (Johannink et al. 2019,
+"Residual reinforcement learning for robot control"; Silver et al. 2018).
+
+The env receives ``clip(a_base + scale * a_policy, -1, 1)``: the baseline (here the tuned
+cascade) supplies the structure a servopneumatic expert would build, the policy learns what
+the nominal-model controller gets wrong on the randomized plants. The baseline's gains are
+copied into the run's config at the start of training, so a later re-tuning of the baseline
+does not change a trained residual policy.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def base_policy(env, base: str, gains: dict):
+    """The baseline controller ``base`` (agents/baselines.py) with these gains, for ``env``."""
+    from .baselines import get
+
+    b = get(base)
+    return b.policy(env, b.gains_type()(**gains))
+
+
+def combine(base_action: np.ndarray, residual: np.ndarray, scale: float) -> np.ndarray:
+    """The applied action: base + scale * residual, clipped to the action box [-1, 1]."""
+    return np.clip(np.asarray(base_action, dtype=np.float32) + np.float32(scale) * np.asarray(residual, np.float32),
+                   -1.0, 1.0).astype(np.float32)
+
+
+def residual_vec_env(venv, base: str, gains: dict, scale: float):
+    """An SB3 VecEnv whose actions are residuals on the baseline's action (wraps the raw,
+    un-normalized VecEnv: the baseline reads SI observations)."""
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    class ResidualVecEnv(VecEnvWrapper):
+        def __init__(self):
+            super().__init__(venv)
+            self.base = base_policy(venv, base, gains)
+            self.obs = None
+            self.starts = np.ones(venv.num_envs, dtype=bool)
+
+        def reset(self):
+            self.obs = self.venv.reset()
+            self.starts[:] = True
+            return self.obs
+
+        def step_async(self, actions):
+            a_base, _ = self.base.predict(self.obs, episode_start=self.starts)
+            self.starts[:] = False
+            self.venv.step_async(combine(a_base, actions, scale))
+
+        def step_wait(self):
+            obs, rew, dones, infos = self.venv.step_wait()
+            self.obs, self.starts = obs, np.asarray(dones, dtype=bool).copy()
+            return obs, rew, dones, infos
+
+    return ResidualVecEnv()
+
+
+class ResidualAgent:
+    """Evaluation side: ``predict`` = baseline + scale x the (normalized-observation) policy."""
+
+    def __init__(self, base_agent, policy_agent, scale: float):
+        self.base, self.policy, self.scale = base_agent, policy_agent, float(scale)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        a_base, _ = self.base.predict(observation, episode_start=episode_start)
+        res, _ = self.policy.predict(observation, state=state, episode_start=episode_start,
+                                     deterministic=deterministic)
+        return combine(a_base, res, self.scale), None

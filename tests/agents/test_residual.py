@@ -1,0 +1,73 @@
+"""Residual RL: the applied action is base + scale x residual, in training and in evaluation."""
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+
+import evaluate
+import train
+from agents.cascade import CascadeGains
+from agents.residual import ResidualAgent, base_policy, combine, residual_vec_env
+from agents.training import make_vec_env
+
+
+def test_combine_adds_scaled_residual_and_clips():
+    out = combine(np.array([[0.5, -0.9]]), np.array([[1.0, -1.0]]), 0.3)
+    np.testing.assert_allclose(out, [[0.8, -1.0]], rtol=1e-6)
+    assert out.dtype == np.float32
+
+
+class _Const:
+    def __init__(self, a):
+        self.a = np.asarray(a, np.float32)
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        return np.broadcast_to(self.a, (len(np.atleast_2d(obs)), 2)).copy(), None
+
+
+def test_zero_residual_is_the_baseline_and_the_vec_env_applies_the_sum():
+    env = gym.make("ServoPneumatic-v0")
+    gains = CascadeGains().to_dict()
+    obs, _ = env.reset(seed=3)
+    base = base_policy(env, "cascade", gains)
+    want, _ = base.predict(obs[None], episode_start=np.array([True]))
+    agent = ResidualAgent(base_policy(env, "cascade", gains), _Const([0.0, 0.0]), 0.3)
+    got, _ = agent.predict(obs[None], episode_start=np.array([True]))
+    np.testing.assert_array_equal(got, want)
+    # training side: the env receives base + 0.3 * residual: a twin env stepped with that sum
+    # by hand (same seeds, so the same episodes) gives the same next observation
+    venv = residual_vec_env(make_vec_env("ServoPneumatic-v0", 2, 5), "cascade", gains, 0.3)
+    twin = make_vec_env("ServoPneumatic-v0", 2, 5)
+    o, o_twin = venv.reset(), twin.reset()
+    np.testing.assert_array_equal(o, o_twin)
+    res = np.array([[0.5, -0.5], [-1.0, 1.0]], np.float32)
+    a_base, _ = base_policy(twin, "cascade", gains).predict(o_twin, episode_start=np.ones(2, bool))
+    o1, _, _, _ = venv.step(res)
+    o1_twin, _, _, _ = twin.step(combine(a_base, res, 0.3))
+    np.testing.assert_array_equal(o1, o1_twin)
+    plain = make_vec_env("ServoPneumatic-v0", 2, 5)
+    plain.reset()
+    assert not np.array_equal(o1, plain.step(a_base)[0])  # and the residual did change something
+
+
+@pytest.mark.slow
+def test_residual_run_trains_and_benchmarks(tmp_path):
+    cfg = tmp_path / "configs"
+    cfg.mkdir()
+    (cfg / "ppo.yml").write_text(yaml.safe_dump({"ServoPneumatic-v0": {
+        "n_envs": 2, "total_timesteps": 128, "policy": "MlpPolicy", "normalize": {"norm_obs": True},
+        "env_kwargs": {"randomize": True, "tracking_kernel_weight": 0.5},
+        "residual": {"base": "cascade", "scale": 0.3, "gains": CascadeGains().to_dict()},
+        "n_steps": 64, "batch_size": 64, "n_epochs": 1, "policy_kwargs": {"net_arch": [8]}}}))
+    runs = tmp_path / "runs"
+    train.main(["--algo", "ppo", "--config-dir", str(cfg), "--runs-dir", str(runs), "--name", "res",
+                "--eval-freq", "0", "--checkpoint-freq", "0", "--progress-bar", "false"])
+    saved = yaml.safe_load((runs / "res" / "config.yaml").read_text())
+    assert saved["hyperparams"]["residual"]["gains"] == CascadeGains().to_dict()
+    out = tmp_path / "bench"
+    evaluate.main([str(runs / "res"), "--out", str(out), "--n-per-kind", "1", "--n-random-plants", "0",
+                   "--n-steps", "60", "--progress-bar", "false", "--figures", "false"])
+    summary = json.loads((out / "summary.json").read_text())
+    assert "residual on cascade" in summary["agents"]["res"]["label"]
