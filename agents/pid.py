@@ -28,7 +28,6 @@ from pathlib import Path
 import numpy as np
 
 DEFAULT_GAINS_PATH = Path(__file__).resolve().parent / "gains" / "pid.json"
-DEFAULT_MAX_CURRENT_A = 0.5  # env contract: action +-1 = +-0.5 A
 
 
 @dataclass(frozen=True)
@@ -167,14 +166,11 @@ class PIDPolicy:
         """Build from a (vector) env: layout, scales, control step and nominal plant of its task;
         gains default to the tuned ones of the env's id."""
         u = _unwrapped(env)
-        env_id = _env_id(env)
         if gains is None:
-            gains = load_gains(env_id)
-        from pneumatic_gym.envs import task_of
-
-        task_key = "force" if task_of(env_id) == "force" else "x"
-        task = getattr(u, "spec_task", None)
-        i_max = float(getattr(task, "max_current_a", DEFAULT_MAX_CURRENT_A))
+            gains = load_gains(_env_id(env))
+        task = u.spec_task
+        task_key = "force" if task.task == "force" else "x"
+        i_max = float(task.max_current_a)
         db = deadband_current_a(u.nominal_params) / i_max if use_deadband else 0.0
         return cls(gains, dict(u.obs_layout), dict(u.obs_scale), task_key, float(u.control_dt_s), db)
 

@@ -1,15 +1,22 @@
 # PPO hyperparameters keyed by env id (rl-baselines3-zoo layout). Runner keys: n_envs,
-# total_timesteps, policy, normalize, env_kwargs, eval_env_kwargs; everything else goes to
-# stable_baselines3.PPO(...). Control step 1 ms: gamma 0.99 looks ~0.1 s ahead.
+# total_timesteps, policy, normalize, env_kwargs, eval_env_kwargs, residual; everything else
+# goes to stable_baselines3.PPO(...). Control step 1 ms: gamma 0.99 looks ~0.1 s ahead.
+# These are the shipped policies' configs: residual PPO on the tuned cascade baseline
+# (agents/residual.py). Stand-alone policies (no baseline underneath): configs/pure/.
 ServoPneumatic-v0:
-  n_envs: 64  # serial batch kernel (agents/training.py): ~7k env steps/s with PPO on one core
-  total_timesteps: 2_600_000
+  n_envs: 64  # serial batch kernel (agents/training.py)
+  total_timesteps: 8_000_000
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
-  # air_weight 0.02: the PID's air rate (~2e-7 kg/step) costs 0.04/step, about a 5 mm error
-  env_kwargs: {randomize: true, air_weight: 0.02}
+  # half the tracking weight on exp(-|e| / 2 mm): the linear term alone is flat at the mm
+  # scale; action rate 0.05 and air 0.02 keep the correction smooth and frugal
+  env_kwargs: {randomize: true, air_weight: 0.02, action_rate_weight: 0.05, tracking_kernel_weight: 0.5,
+               tracking_kernel_scale: 0.002}
   eval_env_kwargs: {}
-  learning_rate: 3.0e-4
+  # the env gets clip(a_cascade + 0.3 a_policy): train.py freezes the cascade's tuned gains
+  # into the run's config.yaml
+  residual: {base: cascade, scale: 0.3}
+  learning_rate: 1.0e-4
   n_steps: 256
   batch_size: 4096
   n_epochs: 5
@@ -20,19 +27,22 @@ ServoPneumatic-v0:
   vf_coef: 0.5
   max_grad_norm: 0.5
   # gSDE: white action noise at 1 kHz is filtered away by the slow spools; noise held for
-  # 32 steps (32 ms) explores. Without it (trial 2) PPO stayed at the valves-shut policy.
+  # 32 steps (32 ms) explores
   use_sde: true
   sde_sample_freq: 32
   policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -2.0}
 
 ServoPneumaticForce-v0:
   n_envs: 64
-  total_timesteps: 3_000_000
+  total_timesteps: 8_000_000
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
-  env_kwargs: {randomize: true, air_weight: 0.02}
+  # the kernel at 0.5 N: stick-slip of the seal holds the force inside a band of newtons
+  env_kwargs: {randomize: true, air_weight: 0.02, action_rate_weight: 0.05, tracking_kernel_weight: 0.5,
+               tracking_kernel_scale: 0.5}
   eval_env_kwargs: {}
-  learning_rate: 3.0e-4
+  residual: {base: cascade, scale: 0.3}
+  learning_rate: 1.0e-4
   n_steps: 256
   batch_size: 4096
   n_epochs: 5
@@ -42,7 +52,6 @@ ServoPneumaticForce-v0:
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
-  # gSDE as for the position task (not yet trained on this task)
   use_sde: true
   sde_sample_freq: 32
   policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -2.0}
