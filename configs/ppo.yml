@@ -9,8 +9,9 @@ ServoPneumatic-v0:
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
   # half the tracking weight on exp(-|e| / 2 mm): the linear term alone is flat at the mm
-  # scale; action rate 0.05 and air 0.02 keep the correction smooth and frugal
-  env_kwargs: {randomize: true, air_weight: 0.02, action_rate_weight: 0.05, tracking_kernel_weight: 0.5,
+  # scale; action rate 0.05 and air 0.05 keep the correction smooth and frugal (a trial with
+  # air 0.02 doubled the cascade's air for no gain)
+  env_kwargs: {randomize: true, air_weight: 0.05, action_rate_weight: 0.05, tracking_kernel_weight: 0.5,
                tracking_kernel_scale: 0.002}
   eval_env_kwargs: {}
   # the env gets clip(a_cascade + 0.3 a_policy): train.py freezes the cascade's tuned gains
@@ -38,7 +39,7 @@ ServoPneumaticForce-v0:
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
   # the kernel at 0.5 N: stick-slip of the seal holds the force inside a band of newtons
-  env_kwargs: {randomize: true, air_weight: 0.02, action_rate_weight: 0.05, tracking_kernel_weight: 0.5,
+  env_kwargs: {randomize: true, air_weight: 0.05, action_rate_weight: 0.05, tracking_kernel_weight: 0.5,
                tracking_kernel_scale: 0.5}
   eval_env_kwargs: {}
   residual: {base: cascade, scale: 0.3}

@@ -5,7 +5,7 @@ ServoPneumatic-v0:
   total_timesteps: 1_000_000
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: false, clip_obs: 10.0}
-  env_kwargs: {randomize: true, air_weight: 0.02, action_rate_weight: 0.05, tracking_kernel_weight: 0.5,
+  env_kwargs: {randomize: true, air_weight: 0.05, action_rate_weight: 0.05, tracking_kernel_weight: 0.5,
                tracking_kernel_scale: 0.002}
   eval_env_kwargs: {}
   residual: {base: cascade, scale: 0.3}
@@ -28,7 +28,7 @@ ServoPneumaticForce-v0:
   total_timesteps: 1_000_000
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: false, clip_obs: 10.0}
-  env_kwargs: {randomize: true, air_weight: 0.02, action_rate_weight: 0.05, tracking_kernel_weight: 0.5,
+  env_kwargs: {randomize: true, air_weight: 0.05, action_rate_weight: 0.05, tracking_kernel_weight: 0.5,
                tracking_kernel_scale: 0.5}
   eval_env_kwargs: {}
   residual: {base: cascade, scale: 0.3}
