@@ -8,15 +8,16 @@ ServoPneumatic-v0:
   total_timesteps: 8_000_000
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
-  # half the tracking weight on exp(-|e| / 2 mm): the linear term alone is flat at the mm
-  # scale; action rate 0.05 and air 0.05 keep the correction smooth and frugal (a trial with
-  # air 0.02 doubled the cascade's air for no gain)
-  env_kwargs: {randomize: true, air_weight: 0.05, action_rate_weight: 0.05, tracking_kernel_weight: 0.5,
+  # 80 % of the tracking weight on exp(-|e| / 2 mm): the linear term alone is flat at the mm
+  # scale; air 0.1 keeps the correction frugal. Trial A (kernel 0.5, air 0.05, rate 0.05,
+  # scale 0.3, 8 M steps) tracked worse than the cascade alone and drew 1.7x its air on
+  # validation episodes; this config (B) tracks better (README, Controllers and benchmark)
+  env_kwargs: {randomize: true, air_weight: 0.1, action_rate_weight: 0.02, tracking_kernel_weight: 0.8,
                tracking_kernel_scale: 0.002}
   eval_env_kwargs: {}
   # the env gets clip(a_cascade + 0.3 a_policy): train.py freezes the cascade's tuned gains
   # into the run's config.yaml
-  residual: {base: cascade, scale: 0.3}
+  residual: {base: cascade, scale: 0.15}
   learning_rate: 1.0e-4
   n_steps: 256
   batch_size: 4096
