@@ -39,11 +39,12 @@ ServoPneumaticForce-v0:
   total_timesteps: 8_000_000
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
-  # the kernel at 0.5 N: stick-slip of the seal holds the force inside a band of newtons
-  env_kwargs: {randomize: true, air_weight: 0.05, action_rate_weight: 0.05, tracking_kernel_weight: 0.5,
+  # the position task's config B with the kernel at 0.5 N (stick-slip of the seal holds the
+  # force inside a band of newtons)
+  env_kwargs: {randomize: true, air_weight: 0.1, action_rate_weight: 0.02, tracking_kernel_weight: 0.8,
                tracking_kernel_scale: 0.5}
   eval_env_kwargs: {}
-  residual: {base: cascade, scale: 0.3}
+  residual: {base: cascade, scale: 0.15}
   learning_rate: 1.0e-4
   n_steps: 256
   batch_size: 4096
