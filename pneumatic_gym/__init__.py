@@ -6,10 +6,10 @@ Public API: :class:`ActuatorParams`, :func:`simulate`, :func:`paper_scenarios`,
 """
 from .params import PARAMETER_TABLE, ActuatorParams
 from .scenarios import paper_scenarios
-from .simulate import DEFAULT_DT_S, Trajectory, simulate
+from .simulate import DEFAULT_DT_S, SimulationFault, SimulationFaultWarning, Trajectory, simulate
 from .warmup import jit_status, warmup
 
-__all__ = ["ActuatorParams", "PARAMETER_TABLE", "simulate", "Trajectory", "paper_scenarios", "DEFAULT_DT_S",
+__all__ = ["ActuatorParams", "PARAMETER_TABLE", "simulate", "Trajectory", "SimulationFault", "SimulationFaultWarning", "paper_scenarios", "DEFAULT_DT_S",
            "warmup", "jit_status"]
 __version__ = "0.1.0"
 

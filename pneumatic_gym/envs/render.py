@@ -1,6 +1,7 @@
 """Rendering: a cylinder drawing (chambers coloured by pressure, rod, reference marker) above
-a plot of the last half second. Matplotlib with persistent artists, so a frame only moves
-existing artists and redraws the Agg canvas (a few ms)."""
+a plot of the last half second. Matplotlib with persistent artists; in "rgb_array" mode the
+static parts (axes, ticks, legend) are drawn once and each frame restores that background and
+draws only the moving artists (blitting): about 2 ms a frame instead of ~20 ms for a full redraw."""
 from __future__ import annotations
 
 from collections import deque
@@ -50,6 +51,12 @@ class Renderer:
         self.p_atm = nom.ambient_pressure_pa
         self.force = spec.task == "force"
         self._build()
+        self._dynamic = [self.ch1, self.ch2, self.piston, self.rod] + ([self.wall] if self.force else []) + \
+            [self.ref_mark, self.txt, self.l_y, self.l_r]
+        self._background = None
+        if mode == "rgb_array":
+            for a in self._dynamic:
+                a.set_animated(True)
 
     def _build(self):
         from matplotlib.patches import Rectangle
@@ -108,11 +115,18 @@ class Renderer:
         self.l_r.set_data(t, r)
         self.txt.set_text(f"p1 {state[L.P1] / 1e5:5.2f} bar   p2 {state[L.P2] / 1e5:5.2f} bar   "
                           f"x {x * 1e3:6.1f} mm   v {state[L.V]:5.2f} m/s   ref {ref:.4g}")
-        self.fig.canvas.draw()
+        canvas = self.fig.canvas
         if self.mode == "human":
-            self.fig.canvas.flush_events()
+            canvas.draw()
+            canvas.flush_events()
             return None
-        return np.asarray(self.fig.canvas.buffer_rgba())[..., :3].copy()
+        if self._background is None:  # animated artists are left out of a full draw
+            canvas.draw()
+            self._background = canvas.copy_from_bbox(self.fig.bbox)
+        canvas.restore_region(self._background)
+        for a in self._dynamic:
+            a.axes.draw_artist(a)
+        return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
     def close(self):
         if self.mode == "human":

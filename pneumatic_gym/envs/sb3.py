@@ -4,7 +4,15 @@ SB3 expects same-step autoreset: when sub-env i ends, the returned observation i
 the first one of its next episode, ``infos[i]["terminal_observation"]`` holds the last one
 and ``infos[i]["TimeLimit.truncated"]`` says whether the time limit (not a fault) ended it.
 Seeds set by ``seed(s)`` reach sub-env i as ``s + i`` at the next ``reset()`` (SB3's rule,
-the same as the native env's). Needs ``stable-baselines3`` (``pip install pneumatic_gym[rl]``).
+the same as the native env's); sub-envs without a seed continue their own generator (never
+the global ``np.random``). Per-env semantics as ``DummyVecEnv``'s: ``set_options([d0, d1])``
+gives sub-env i its own options, ``get_attr`` / ``set_attr`` / ``env_method`` act on the sub-envs
+in ``indices`` only (``env_method("reset", indices=[0])`` resets sub-env 0 alone). Where the
+batch cannot honour a call (changing what all sub-envs share) it raises instead.
+``render_mode="rgb_array"``: ``get_images()`` draws the sub-envs in ``render_envs`` (default
+the first), which is what ``VecVideoRecorder`` records, one frame per step, so
+``metadata["render_fps"]`` is 1 / control_dt_s (real time). Needs ``stable-baselines3``
+(``pip install pneumatic_gym[rl]``).
 """
 from __future__ import annotations
 
@@ -16,11 +24,13 @@ from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
 from .servo_env import step_info
+from .task import check_options
 from .vector_env import ServoPneumaticVectorEnv
 
 
 class SB3VecEnv(VecEnv):
-    """``SB3VecEnv("ServoPneumatic-v0", num_envs=N, **env_kwargs)``; env kwargs as for ``gym.make``."""
+    """``SB3VecEnv("ServoPneumatic-v0", num_envs=N, **env_kwargs)``; env kwargs as for ``gym.make``
+    (plus ``render_mode`` and ``render_envs``, see the module docstring)."""
 
     def __init__(self, env_id: str = "ServoPneumatic-v0", num_envs: int = 1, **env_kwargs: Any):
         venv = gym.make_vec(env_id, num_envs=num_envs, autoreset_mode=AutoresetMode.SAME_STEP, **env_kwargs)
@@ -28,7 +38,10 @@ class SB3VecEnv(VecEnv):
             raise ValueError(f"{env_id!r} does not build a ServoPneumaticVectorEnv")
         self.venv = venv
         self._actions = None
+        self._seed_rng = np.random.default_rng()  # seed(None) draws here, not from the global np.random
         super().__init__(num_envs, venv.single_observation_space, venv.single_action_space)
+        # VecVideoRecorder takes a frame after every step: one frame per control step is real time
+        self.metadata = {**self.metadata, "render_fps": 1.0 / venv.control_dt_s}
 
     # what classical controllers read (obs_layout[key] slices, SI = obs * obs_scale[key])
     obs_layout = property(lambda self: self.venv.obs_layout)
@@ -37,33 +50,37 @@ class SB3VecEnv(VecEnv):
     control_dt_s = property(lambda self: self.venv.control_dt_s)
     spec_task = property(lambda self: self.venv.spec_task)  # the task spec (preview, current range, task)
 
+    def seed(self, seed: int | None = None):
+        """Sub-env i gets ``seed + i`` at the next ``reset()``; None draws a seed from this adapter's generator."""
+        if seed is None:
+            seed = int(self._seed_rng.integers(0, 2**32 - 1))
+        return super().seed(seed)
+
     def reset(self):
-        seeds = None if all(s is None for s in self._seeds) else [
-            s if s is not None else int(np.random.randint(0, 2**31)) for s in self._seeds]
-        opts = self._options[0] or None
-        obs, _ = self.venv.reset(seed=seeds, options=opts)
-        self.reset_infos = [self.venv.reset_info(i) for i in range(self.num_envs)]
+        n = self.num_envs
+        opts = [check_options(self.spec_task, o or None) for o in self._options]
+        self.venv._reset_rows(range(n), list(self._seeds), opts)
+        self.reset_infos = [self.venv.reset_info(i) for i in range(n)]
         self._reset_seeds()
         self._reset_options()
-        return obs
+        return self.venv._b.obs.copy()
 
     def step_async(self, actions: np.ndarray) -> None:
         self._actions = actions
 
     def step_wait(self):
-        obs, rew, term, trunc, info = self.venv.step(self._actions)
+        obs, rew, term, trunc, _ = self.venv._advance(self._actions)
         rows = self.venv._b.out.tolist()  # rows of ended envs hold their reset values now
         done = term | trunc
-        final = iter(info.get("final_info_list", ()))
         infos = []
         for i in range(self.num_envs):
             if done[i]:
-                d = next(final)
-                d["terminal_observation"] = info["final_obs"][i]
+                last_obs, d = self.venv._finals[i]
+                d["terminal_observation"] = last_obs
                 d["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
                 self.reset_infos[i] = self.venv.reset_info(i)
             else:
-                d = step_info(rows[i])
+                d = {**step_info(rows[i]), **self.venv.episode_info(i)}
             infos.append(d)
         return obs, rew.astype(np.float32), done, infos
 
@@ -71,25 +88,34 @@ class SB3VecEnv(VecEnv):
         self.venv.close()
 
     def get_attr(self, attr_name: str, indices=None) -> list[Any]:
-        return [getattr(self.venv, attr_name)] * len(self._get_indices(indices))
+        return list(self.venv._get_rows(attr_name, self._get_indices(indices)))
 
     def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
-        setattr(self.venv, attr_name, value)
+        rows = self._get_indices(indices)
+        self.venv._set_rows(attr_name, rows, [value] * len(rows))
 
     def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
-        fn = getattr(self.venv, method_name)
-        return [fn(*method_args, **method_kwargs) for _ in self._get_indices(indices)]
+        rows = self._get_indices(indices)
+        out = list(self.venv._call_rows(method_name, rows, method_args, method_kwargs))
+        if method_name == "reset":
+            for i in rows:
+                self.reset_infos[i] = self.venv.reset_info(i)
+        return out
 
     def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
         return [False] * len(self._get_indices(indices))
 
     def get_images(self) -> Sequence[np.ndarray | None]:
-        return [None] * self.num_envs
+        """Frames of the sub-envs in ``render_envs`` (all of them with ``render_envs=range(N)``)."""
+        return list(self.venv.render() or ())
 
     def _get_indices(self, indices) -> list[int]:
         if indices is None:
             return list(range(self.num_envs))
-        return [indices] if isinstance(indices, int) else list(indices)
+        rows = [indices] if isinstance(indices, (int, np.integer)) else list(indices)
+        if any(not 0 <= int(i) < self.num_envs for i in rows):
+            raise IndexError(f"indices {rows} out of range for {self.num_envs} envs")
+        return [int(i) for i in rows]
 
 
 __all__ = ["SB3VecEnv"]

@@ -1,6 +1,7 @@
 """``ServoPneumatic-v0`` / ``ServoPneumaticForce-v0``: the single-actuator Gymnasium env."""
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import asdict
 
 import gymnasium as gym
@@ -16,6 +17,9 @@ from .references import ReferenceConfig
 from .rewards import TERM_NAMES, RewardWeights
 from .task import OBS_BOUND, Batch, TaskSpec, check_options, draw_episode
 
+RENDER_FPS = 50.0
+"""Target video frame rate [1/s]; the env draws every k = round(1 / (RENDER_FPS control_dt_s)) steps."""
+
 
 def make_spec(task="position", control_dt_s=1e-3, sim_dt_s=DEFAULT_DT_S, max_current_a=0.5, randomize=True,
               ranges=None, reference=None, reference_duration_s=2.0, preview_steps=(10, 20, 50),
@@ -24,7 +28,14 @@ def make_spec(task="position", control_dt_s=1e-3, sim_dt_s=DEFAULT_DT_S, max_cur
               tracking_weight=1.0, action_rate_weight=0.01, air_weight=0.0, tracking_kernel_weight=0.0,
               tracking_kernel_scale=0.002, include_temperatures=False,
               include_spools=False, include_privileged=False, nominal_params=None) -> TaskSpec:
-    """The env kwargs (see the Arguments table of :class:`ServoPneumaticEnv`) -> :class:`TaskSpec`."""
+    """The env kwargs (see the Arguments table of :class:`ServoPneumaticEnv`) -> :class:`TaskSpec`.
+
+    ``nominal_params``, ``ranges`` and ``reference`` also come as the plain dicts that
+    ``EnvSpec.to_json`` writes for them, so ``gym.make(EnvSpec.from_json(env.spec.to_json()))``
+    rebuilds the same env."""
+    if isinstance(nominal_params, Mapping):
+        nominal_params = ActuatorParams.from_dict(nominal_params)
+    ranges, reference = _from_json(RandomizationRanges, ranges), _from_json(ReferenceConfig, reference)
     return TaskSpec(
         task=task, control_dt_s=control_dt_s, sim_dt_s=sim_dt_s, max_current_a=max_current_a,
         randomize=bool(randomize), ranges=RandomizationRanges() if ranges is None else ranges,
@@ -39,6 +50,19 @@ def make_spec(task="position", control_dt_s=1e-3, sim_dt_s=DEFAULT_DT_S, max_cur
         include_privileged=include_privileged, nominal_params=nominal_params)
 
 
+def _from_json(cls, value):
+    """A config dataclass from its JSON dict form (lists back to tuples); anything else as given."""
+    if not isinstance(value, Mapping):
+        return value
+    return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in value.items()})
+
+
+def dead_band_action(params: ActuatorParams, max_current_a: float) -> float:
+    """|action| below which a steady current keeps the spool inside its port overlap (valve shut)."""
+    overlap = params.spool_half_width_m - params.port_radius_m
+    return 2.0 * params.spool_spring_n_per_m * overlap / (params.solenoid_gain_n_per_a * max_current_a)
+
+
 def step_info(v: list) -> dict:
     """The per-step info dict from one row of ``kernels.post_step``'s ``out`` (as a list)."""
     return {"x_m": v[K.O_X], "v_m_per_s": v[K.O_V], "ref": v[K.O_REF], "error": v[K.O_ERR],
@@ -47,15 +71,20 @@ def step_info(v: list) -> dict:
             "reward_terms": {"tracking": v[K.O_TRACK], "action_rate": v[K.O_RATE], "air": v[K.O_AIR]}}
 
 
+def episode_info(batch: Batch, i: int, kind: str) -> dict:
+    """The episode's draws (``params``, ``sensor``, ``reference_kind``): part of every info of
+    the episode, so reset and step infos share one structure (Minari's DataCollector needs it)."""
+    return {"params": batch.params[i].to_dict(), "sensor": asdict(batch.sensors[i]), "reference_kind": kind}
+
+
 def reset_info(batch: Batch, i: int, kind: str) -> dict:
-    return {"params": batch.params[i].to_dict(), "sensor": asdict(batch.sensors[i]), "reference_kind": kind,
-            **step_info(batch.out[i].tolist())}
+    return {**episode_info(batch, i, kind), **step_info(batch.out[i].tolist())}
 
 
 class ServoPneumaticEnv(gym.Env):
     r"""
     ## Description
-    A ø10 mm double-acting pneumatic cylinder (stroke ≈ 0.15 m) driven by two proportional
+    A ø10 mm double-acting pneumatic cylinder (stroke ≈ 0.194 m) driven by two proportional
     3-way valves, one per chamber, simulated with the full model of Trentini, dos Santos &
     Ferreira (arXiv 2011.06659): LuGre friction, chamber thermodynamics with wall heat
     transfer, both seals leaking, valve spool dynamics, resistive pipes with transport delay,
@@ -78,6 +107,10 @@ class ServoPneumaticEnv(gym.Env):
     the action-rate term sees). A NaN/inf action or a shape other than (2,) raises ``ValueError``
     and leaves the env untouched. With a control latency of d samples (randomized), the current
     applied during step k is that of action k - d (zero before the episode start).
+
+    Dead band: the valve spools overlap their ports, so a steady |a_j| ≤ 0.086 (paper preset,
+    0.5 A) opens nothing: the spool travel K_sol i / (2 k_s) stays inside the overlap p_w − R_h.
+    ``env.unwrapped.dead_band_action`` gives the value for the env's nominal plant.
 
     | Num | Action                               | Control Min | Control Max | Type (Unit)       |
     |-----|--------------------------------------|-------------|-------------|-------------------|
@@ -118,7 +151,7 @@ class ServoPneumaticEnv(gym.Env):
     Rod at rest, spools centred, both chambers at ambient pressure and temperature, pipes empty.
     Position task: x0 ~ U(usable stroke); force task: x0 = x_c − U(0, approach_gap_m), just
     short of the contact. With ``randomize=True`` the parameters, sensor noise and latency are
-    drawn first (``randomization.py``); ``info`` at reset holds them (``"params"``, ``"sensor"``)
+    drawn first (``randomization.py``); every ``info`` of the episode, reset and step, holds them (``"params"``, ``"sensor"``)
     and the reference kind.
 
     ## Episode End
@@ -153,13 +186,26 @@ class ServoPneumaticEnv(gym.Env):
     | tracking_kernel_weight, tracking_kernel_scale | float | 0, 0.002 | share and width (m or N) of the sharp tracking kernel |
     | include_temperatures, include_spools, include_privileged | bool | False | optional observation fields |
     | nominal_params             | ActuatorParams  | ActuatorParams.paper() | nominal actuator |
-    | render_mode                | str             | None             | "rgb_array" or "human" |
+    | render_mode                | str             | None             | "rgb_array", "rgb_array_list" or "human" |
+
+    Rendering: the env draws a frame every ``render_every_steps`` = round(1 / (50 control_dt_s))
+    steps (20 at 1 ms) and ``metadata["render_fps"]`` = 1 / (that many control steps), so
+    ``RecordVideo`` over ``render_mode="rgb_array_list"`` plays in real time; "human" redraws at
+    the same rate; "rgb_array" draws the current state on each ``render()`` call (call it every
+    ``render_every_steps`` steps for real time).
 
     ## Version History
     * v0: initial release.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
+    metadata = {"render_modes": ["human", "rgb_array", "rgb_array_list"], "render_fps": RENDER_FPS}
+    reward_terms = TERM_NAMES
+
+    @staticmethod
+    def frame_rate(control_dt_s: float) -> tuple[int, float]:
+        """(k, fps): a frame every k control steps plays in real time at fps = 1 / (k control_dt_s)."""
+        k = max(1, int(round(1.0 / (RENDER_FPS * control_dt_s))))
+        return k, 1.0 / (k * control_dt_s)
 
     def __init__(self, render_mode: str | None = None, **kwargs):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -175,8 +221,12 @@ class ServoPneumaticEnv(gym.Env):
         self.obs_scale: dict[str, float] = dict(self._b.scale)
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (self._b.nobs,), np.float32)
-        self.reward_terms = TERM_NAMES
+        self.render_every_steps, fps = self.frame_rate(self.control_dt_s)
+        self.metadata = {**type(self).metadata, "render_fps": fps}
+        self._frames: list = []
+        self._steps = 0
         self._kind = None
+        self._episode_info = {}
         self._renderer = None
         self._trace = None
 
@@ -199,6 +249,11 @@ class ServoPneumaticEnv(gym.Env):
         """The parameters of the current episode."""
         return self._b.params[0]
 
+    @property
+    def dead_band_action(self) -> float:
+        """|action| below which the nominal valves stay shut: 2 k_s (p_w - R_h) / (K_sol max_current_a)."""
+        return dead_band_action(self.nominal_params, self.spec_task.max_current_a)
+
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         opts = check_options(self.spec_task, options)
         old_rng, old_seed = self._np_random, self._np_random_seed
@@ -216,10 +271,12 @@ class ServoPneumaticEnv(gym.Env):
             self._alloc(rows)
         self._b.write(0, ep)
         self._kind = ep.kind
+        self._steps = 0
         if self.render_mode is not None:
             self._trace_reset()
-        if self.render_mode == "human":
-            self.render()
+            self._frames = []
+            self._frame()
+        self._episode_info = episode_info(self._b, 0, ep.kind)
         return self._b.obs[0].copy(), reset_info(self._b, 0, ep.kind)
 
     def step(self, action):
@@ -238,9 +295,13 @@ class ServoPneumaticEnv(gym.Env):
         v = b.out[0].tolist()
         if self._trace is not None:
             self._trace_push(v)
-        if self.render_mode == "human":
-            self.render()
-        return b.obs[0].copy(), v[K.O_REWARD], v[K.O_FAULT] != 0.0, False, step_info(v)
+            self._steps += 1
+            if self._steps % self.render_every_steps == 0:
+                self._frame()
+        info = step_info(v)
+        e = self._episode_info  # fresh dicts every step: callers keep infos
+        info["params"], info["sensor"], info["reference_kind"] = dict(e["params"]), dict(e["sensor"]), e["reference_kind"]
+        return b.obs[0].copy(), v[K.O_REWARD], v[K.O_FAULT] != 0.0, False, info
 
     # rendering ---------------------------------------------------------------
     def _trace_reset(self):
@@ -252,17 +313,32 @@ class ServoPneumaticEnv(gym.Env):
     def _trace_push(self, v):
         self._trace.push(v[K.O_X], v[K.O_REF], v[K.O_FORCE], v[K.O_P1], v[K.O_P2])
 
+    def _frame(self):
+        """Every ``render_every_steps`` steps: "human" redraws, "rgb_array_list" keeps a frame."""
+        if self.render_mode == "human":
+            self._draw()
+        elif self.render_mode == "rgb_array_list":
+            self._frames.append(self._draw())
+
+    def _draw(self):
+        from .render import Renderer
+
+        if self._renderer is None:
+            self._renderer = Renderer(self.spec_task, "human" if self.render_mode == "human" else "rgb_array")
+        return self._renderer.draw(self._b.states[0], self._trace, self._b.params[0])
+
     def render(self):
+        """"rgb_array": the frame now; "rgb_array_list": the frames drawn (one every
+        ``render_every_steps`` steps, real time at ``metadata["render_fps"]``) since the last call."""
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
             return None
         if self._trace is None:
             return None
-        from .render import Renderer
-
-        if self._renderer is None:
-            self._renderer = Renderer(self.spec_task, self.render_mode)
-        return self._renderer.draw(self._b.states[0], self._trace, self._b.params[0])
+        if self.render_mode == "rgb_array_list":
+            frames, self._frames = self._frames, []
+            return frames
+        return self._draw()
 
     def close(self):
         if self._renderer is not None:

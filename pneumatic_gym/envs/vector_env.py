@@ -2,18 +2,27 @@
 call per step (``gymnasium.make_vec("ServoPneumatic-v0", num_envs=N)``).
 
 Seeding rule: ``reset(seed=s)`` seeds sub-env i with ``s + i`` (as ``SyncVectorEnv`` does), a
-list seeds each sub-env explicitly; autoresets continue each sub-env's own generator. So
-sub-env i reproduces ``gym.make(id)`` reset with ``seed=s + i`` and then reset without a seed
-at each episode end, bit for bit.
+list seeds each sub-env explicitly (``None`` entries continue that sub-env's generator);
+autoresets continue each sub-env's own generator. So sub-env i reproduces ``gym.make(id)``
+reset with ``seed=s + i`` and then reset without a seed at each episode end, bit for bit.
 
 Autoreset: Gymnasium 1.x defaults to ``AutoresetMode.NEXT_STEP`` and so does this env
 (``metadata["autoreset_mode"]``): after a sub-env ends, the next ``step`` ignores its action,
 resets it and returns the first observation with reward 0 and both flags False.
 ``autoreset_mode="SameStep"`` resets inside the ending step instead and puts the last
-observation in ``info["final_obs"]`` and its info in ``info["final_info"]`` (what the SB3
-adapter uses).
+observation in ``info["final_obs"]`` and its info in ``info["final_info"]``.
+
+Infos have exactly the layout ``SyncVectorEnv`` gives over the single env (``vector_info.py``).
+The Gymnasium 1.x attribute API works per sub-env: ``get_attr("params")`` is a tuple of each
+sub-env's ActuatorParams, ``get_attr("nominal_params")`` the shared value once per sub-env,
+``call("reset", seed=..)`` / ``call("render")`` act on each sub-env. What the batch shares
+(task, spaces, time step, nominal plant) is fixed at construction: ``set_attr`` on it raises;
+new attributes are stored per sub-env. ``render_mode="rgb_array"``: ``render()`` returns a
+tuple of frames of the sub-envs in ``render_envs`` (default: the first).
 """
 from __future__ import annotations
+
+from typing import Any, Sequence
 
 import numpy as np
 from gymnasium import spaces
@@ -23,44 +32,60 @@ from gymnasium.vector.utils import batch_space
 
 from ..integrator import advance_batch
 from . import kernels as K
-from .servo_env import make_spec, reset_info, step_info
+from .servo_env import RENDER_FPS, ServoPneumaticEnv, episode_info, make_spec, step_info
 from .task import OBS_BOUND, Batch, check_options, draw_episode
+from .vector_info import INFO_KEYS, copy_info, step_infos  # noqa: F401  (INFO_KEYS re-exported)
 
-INFO_KEYS = {"x_m": K.O_X, "v_m_per_s": K.O_V, "ref": K.O_REF, "error": K.O_ERR, "force_n": K.O_FORCE,
-             "air_kg": K.O_AIRKG, "p1_pa": K.O_P1, "p2_pa": K.O_P2, "fault": K.O_FAULT}
+_MISSING = object()
+_PER_ENV = {"params": lambda v, i: v._b.params[i], "sensor": lambda v, i: v._b.sensors[i],
+            "np_random": lambda v, i: v._rngs[i], "reference_kind": lambda v, i: v._kinds[i],
+            "elapsed_steps": lambda v, i: int(v._elapsed[i])}
+"""Attributes whose value differs between sub-envs."""
+_SINGLE_ALIASES = {"action_space": "single_action_space", "observation_space": "single_observation_space",
+                   "metadata": "single_metadata", "unwrapped": None}
+"""Sub-env attributes that the batch holds under another name."""
 
 
 class ServoPneumaticVectorEnv(VectorEnv):
     """N independent ``ServoPneumaticEnv`` episodes stepped together; same kwargs as the single env,
-    plus ``num_envs``, ``max_episode_steps`` (the time limit; the registration passes it) and
-    ``autoreset_mode``. Infos are dicts of arrays (one entry per sub-env) with ``_key`` masks.
+    plus ``num_envs``, ``max_episode_steps`` (the time limit; the registration passes it),
+    ``autoreset_mode`` and ``render_envs`` (indices that ``render()`` draws). Infos are dicts of
+    arrays (one entry per sub-env) with ``_key`` masks, as ``SyncVectorEnv``'s.
     """
 
-    metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": RENDER_FPS, "autoreset_mode": AutoresetMode.NEXT_STEP}
 
     def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None,
                  autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP, parallel: bool | None = None,
-                 render_mode: str | None = None, **kwargs):
+                 render_mode: str | None = None, render_envs: Sequence[int] = (0,), **kwargs):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs = {num_envs!r} must be an integer >= 1")
         if max_episode_steps is not None and (not isinstance(max_episode_steps, (int, np.integer)) or max_episode_steps < 1):
             raise ValueError(f"max_episode_steps = {max_episode_steps!r} must be None or an integer >= 1")
-        if render_mode is not None:
-            raise ValueError("the batched env does not render; render a single env instead")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode = {render_mode!r}: the batched env renders 'rgb_array' (or None)")
+        self.render_envs = tuple(int(i) for i in render_envs)
+        if not self.render_envs or any(not 0 <= i < num_envs for i in self.render_envs):
+            raise ValueError(f"render_envs = {render_envs!r} must name sub-envs in [0, {num_envs})")
         self.autoreset_mode = AutoresetMode(autoreset_mode)
         if self.autoreset_mode == AutoresetMode.DISABLED:
             raise ValueError("autoreset_mode DISABLED is not supported; use NextStep or SameStep")
-        self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
         self.spec_task = make_spec(**kwargs)
         self.num_envs = int(num_envs)
         self.max_episode_steps = max_episode_steps
         self.parallel = parallel
-        self.render_mode = None
+        self.render_mode = render_mode
         self.control_dt_s = self.spec_task.control_dt_s
+        self.sim_dt_s = self.spec_task.sim_dt_s
+        self.n_substeps = self.spec_task.n_substeps
         self.nominal_params = self.spec_task.nominal_params
+        self.render_every_steps, fps = ServoPneumaticEnv.frame_rate(self.control_dt_s)
+        self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode, "render_fps": fps}
+        self.single_metadata = {**ServoPneumaticEnv.metadata, "render_fps": fps}
         self._b = Batch(self.spec_task, self.num_envs, self.spec_task.history_rows())
         self.obs_layout = dict(self._b.layout)
         self.obs_scale = dict(self._b.scale)
+        self.reward_terms = ServoPneumaticEnv.reward_terms
         self.single_action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.single_observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (self._b.nobs,), np.float32)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
@@ -69,13 +94,19 @@ class ServoPneumaticVectorEnv(VectorEnv):
         self._elapsed = np.zeros(self.num_envs, dtype=np.int64)
         self._needs_reset = np.zeros(self.num_envs, dtype=bool)
         self._kinds = [None] * self.num_envs
-        self._rewards = np.zeros(self.num_envs)
+        self._env_attrs: dict[str, list] = {}  # attributes set with set_attr, per sub-env
+        self._traces: dict[int, Any] = {}
+        self._renderers: dict[int, Any] = {}
+        self._finals: dict[int, tuple] = {}  # SameStep: row -> (last obs, last step info)
+        self._ep_infos: list[dict] = [{}] * self.num_envs  # each row's episode_info()
+        self._ep_arrays = None  # the same in SyncVectorEnv's layout, rebuilt after a reset
 
     @property
     def params(self):
         """Current episode parameters of every sub-env (list of ActuatorParams)."""
         return list(self._b.params)
 
+    # reset -------------------------------------------------------------------
     def reset(self, *, seed: int | list | None = None, options: dict | None = None):
         """Reset all sub-envs; ``options`` (as for the single env) apply to every sub-env."""
         n = self.num_envs
@@ -88,35 +119,63 @@ class ServoPneumaticVectorEnv(VectorEnv):
             if len(seeds) != n:
                 raise ValueError(f"seed list has {len(seeds)} entries, num_envs = {n}")
         opts = check_options(self.spec_task, options)
-        rngs = [seeding.np_random(s)[0] if (s is not None or r is None) else r for s, r in zip(seeds, self._rngs)]
+        self._reset_rows(range(n), seeds, [opts] * n)
+        infos = {}
+        for i in range(n):
+            infos = self._add_info(infos, self.reset_info(i), i)
+        return self._b.obs.copy(), infos
+
+    def _reset_rows(self, rows, seeds: list, opts: list[dict]) -> None:
+        """Reset ``rows`` (each with its seed or None, and its checked options); all or nothing."""
+        rows = [int(i) for i in rows]
+        n = self.num_envs
+        if len(set(rows)) != len(rows) or any(not 0 <= i < n for i in rows):
+            raise ValueError(f"sub-env indices {rows} must be distinct and in [0, {n})")
+        rngs = [seeding.np_random(s)[0] if (s is not None or self._rngs[i] is None) else self._rngs[i]
+                for i, s in zip(rows, seeds)]
         saved = [r.bit_generator.state for r in rngs]
         try:
-            eps = [draw_episode(self.spec_task, r, opts) for r in rngs]
+            eps = [draw_episode(self.spec_task, r, o) for r, o in zip(rngs, opts)]
+            need = self.spec_task.history_rows([e.params for e in eps])
+            if len(rows) < n and need > self._b.hists.shape[1]:
+                raise ValueError(f"the pinned tube_length_m needs a pipe history of {need} samples, the batch holds "
+                                 f"{self._b.hists.shape[1]}: reset all sub-envs together to resize it")
         except ValueError:
             for r, st in zip(rngs, saved):
                 r.bit_generator.state = st
             raise
-        self._rngs = rngs
-        rows = self.spec_task.history_rows([e.params for e in eps])
-        if rows != self._b.hists.shape[1]:  # every row restarts, so the ring may change size
-            self._b = Batch(self.spec_task, n, rows)
-        for i, ep in enumerate(eps):
+        if len(rows) == n and need != self._b.hists.shape[1]:  # every row restarts: the ring may change size
+            self._b = Batch(self.spec_task, n, need)
+        for i, r, ep in zip(rows, rngs, eps):
+            self._rngs[i] = r
             self._b.write(i, ep)
-            self._kinds[i] = ep.kind
-        self._elapsed[:] = 0
-        self._needs_reset[:] = False
-        infos = self._infos()
-        infos["params"] = np.array([self._b.params[i].to_dict() for i in range(n)], dtype=object)
-        infos["_params"] = np.ones(n, dtype=bool)
-        return self._b.obs.copy(), infos
+            self._new_episode(i, ep.kind)
+            self._needs_reset[i] = False
 
     def _reset_row(self, i: int) -> None:
         ep = draw_episode(self.spec_task, self._rngs[i], {})
         self._b.write(i, ep)
-        self._kinds[i] = ep.kind
-        self._elapsed[i] = 0
+        self._new_episode(i, ep.kind)
 
-    def step(self, actions):
+    def _new_episode(self, i: int, kind: str) -> None:
+        self._kinds[i] = kind
+        self._elapsed[i] = 0
+        self._ep_infos[i] = episode_info(self._b, i, kind)
+        self._ep_arrays = None
+        self._trace_reset(i)
+
+    def _episode_arrays(self) -> dict:
+        if self._ep_arrays is None:
+            d = {}
+            for i, e in enumerate(self._ep_infos):
+                d = self._add_info(d, e, i)
+            self._ep_arrays = d
+        return copy_info(self._ep_arrays)
+
+    # step --------------------------------------------------------------------
+    def _advance(self, actions):
+        """One batch step with autoresets: (obs, rewards, terminated, truncated, rows reset now).
+        In SameStep mode ``self._finals`` then maps each ended row to its last obs and info."""
         b = self._b
         a = np.asarray(actions, dtype=np.float64)
         if a.shape != (self.num_envs, 2):
@@ -133,7 +192,7 @@ class ServoPneumaticVectorEnv(VectorEnv):
         terminated = b.out[:, K.O_FAULT] != 0.0
         truncated = ~terminated & (self._elapsed >= self.max_episode_steps) if self.max_episode_steps else \
             np.zeros(self.num_envs, dtype=bool)
-        infos = self._infos()
+        self._finals = {}
         if self.autoreset_mode == AutoresetMode.NEXT_STEP:
             # rows that ended last step restart now; their step above was wasted but harmless
             # (their outputs are overwritten), which keeps this one batched kernel call
@@ -142,57 +201,138 @@ class ServoPneumaticVectorEnv(VectorEnv):
                 self._reset_row(i)
                 rewards[i] = 0.0
                 terminated[i] = truncated[i] = False
-            if len(redo):
-                self._merge_rows(infos, redo)
             self._needs_reset = terminated | truncated
-            obs = b.obs.copy()
         else:  # SAME_STEP
-            done = np.flatnonzero(terminated | truncated)
-            obs = b.obs.copy()
-            if len(done):
-                final_obs = np.zeros_like(obs)
-                final_obs[done] = obs[done]
-                fin = [step_info(b.out[i].tolist()) for i in done]
-                final_info = {k: np.zeros(self.num_envs) for k in INFO_KEYS}
-                for k, col in INFO_KEYS.items():
-                    final_info[k][done] = b.out[done, col]
-                    final_info["_" + k] = np.isin(np.arange(self.num_envs), done)
-                for i in done:
-                    self._reset_row(i)
-                    obs[i] = b.obs[i]
-                infos["final_obs"] = final_obs
-                infos["_final_obs"] = np.isin(np.arange(self.num_envs), done)
-                infos["final_info"] = final_info
-                infos["_final_info"] = infos["_final_obs"]
-                infos["final_info_list"] = fin  # per-row dicts in single-env form, for adapters
-                self._merge_rows(infos, done)
+            redo = np.flatnonzero(terminated | truncated)
+            for i in redo:
+                self._finals[i] = (b.obs[i].copy(), {**step_info(b.out[i].tolist()), **self.episode_info(i)})
+                self._reset_row(i)
+        for i in self._traces:
+            if i not in redo:
+                self._trace_push(i)
+        return b.obs.copy(), rewards, terminated, truncated, redo
+
+    def step(self, actions):
+        obs, rewards, terminated, truncated, redo = self._advance(actions)
+        infos = step_infos(self._b.out)
+        infos.update(self._episode_arrays())
+        for i in redo:
+            if i in self._finals:
+                last_obs, last_info = self._finals[i]
+                infos = self._add_info(infos, {"final_obs": last_obs, "final_info": last_info}, i)
+            infos = self._add_info(infos, self.reset_info(i), i)
         return obs, rewards, terminated, truncated, infos
-
-    def _infos(self) -> dict:
-        b, n = self._b, self.num_envs
-        out = {k: b.out[:, col].copy() for k, col in INFO_KEYS.items()}
-        out["currents_a"] = b.out[:, K.O_I1:K.O_I2 + 1].copy()
-        out["reward_terms"] = {"tracking": b.out[:, K.O_TRACK].copy(), "action_rate": b.out[:, K.O_RATE].copy(),
-                               "air": b.out[:, K.O_AIR].copy()}
-        mask = np.ones(n, dtype=bool)
-        for k in list(out):
-            out["_" + k] = mask
-        return out
-
-    def _merge_rows(self, infos: dict, rows) -> None:
-        """Overwrite the info entries of freshly reset rows and attach their reset draws."""
-        b, n = self._b, self.num_envs
-        for k, col in INFO_KEYS.items():
-            infos[k][rows] = b.out[rows, col]
-        infos["currents_a"][rows] = b.out[rows, K.O_I1:K.O_I2 + 1]
-        for t, col in (("tracking", K.O_TRACK), ("action_rate", K.O_RATE), ("air", K.O_AIR)):
-            infos["reward_terms"][t][rows] = b.out[rows, col]
-        params = np.empty(n, dtype=object)
-        for i in rows:
-            params[i] = b.params[i].to_dict()
-        infos["params"] = params
-        infos["_params"] = np.isin(np.arange(n), rows)
 
     def reset_info(self, i: int) -> dict:
         """Single-env form of sub-env i's current reset info."""
-        return reset_info(self._b, i, self._kinds[i])
+        return {**self.episode_info(i), **step_info(self._b.out[i].tolist())}
+
+    def episode_info(self, i: int) -> dict:
+        """Sub-env i's episode draws (params, sensor, reference_kind), fresh dicts."""
+        e = self._ep_infos[i]
+        return {"params": dict(e["params"]), "sensor": dict(e["sensor"]), "reference_kind": e["reference_kind"]}
+
+    # Gymnasium 1.x attribute API (per sub-env) ---------------------------------
+    def get_attr(self, name: str) -> tuple[Any, ...]:
+        """The attribute ``name`` of every sub-env (as ``SyncVectorEnv.get_attr``)."""
+        return self._get_rows(name, range(self.num_envs))
+
+    def _get_rows(self, name: str, rows) -> tuple[Any, ...]:
+        if name in self._env_attrs:
+            vals = [self._env_attrs[name][i] for i in rows]
+            if any(v is _MISSING for v in vals):
+                raise AttributeError(f"attribute {name!r} was set on some sub-envs only; not on {list(rows)}")
+            return tuple(vals)
+        if name in _PER_ENV:
+            return tuple(_PER_ENV[name](self, i) for i in rows)
+        if name in _SINGLE_ALIASES:
+            if name == "unwrapped":
+                raise AttributeError("the sub-envs of the batched env are rows of one array state, not Env objects")
+            name = _SINGLE_ALIASES[name]
+        if name.startswith("_") or not hasattr(self, name):
+            raise AttributeError(f"the sub-envs have no attribute {name!r}")
+        v = getattr(self, name)
+        return tuple(v for _ in rows)
+
+    def set_attr(self, name: str, values: list | tuple | Any) -> None:
+        """Set a NEW attribute per sub-env (a list/tuple: one value each; else one for all).
+        What the batch shares or derives (spec, spaces, params, ...) cannot change: ValueError."""
+        if not isinstance(values, (list, tuple)):
+            values = [values] * self.num_envs
+        if len(values) != self.num_envs:
+            raise ValueError(f"set_attr needs {self.num_envs} values, got {len(values)}")
+        self._set_rows(name, range(self.num_envs), values)
+
+    def _set_rows(self, name: str, rows, values) -> None:
+        if name not in self._env_attrs and (name.startswith("_") or name in _PER_ENV or name in _SINGLE_ALIASES
+                                            or hasattr(self, name)):
+            raise ValueError(f"cannot set {name!r} on sub-envs of the batched env: it is fixed for the whole batch "
+                             "at construction (build a new env with other kwargs) or follows from the episode draw "
+                             "(use reset options)")
+        store = self._env_attrs.setdefault(name, [_MISSING] * self.num_envs)
+        for i, v in zip(rows, values):
+            store[i] = v
+
+    def call(self, name: str, *args: Any, **kwargs: Any) -> tuple[Any, ...]:
+        """Call method ``name`` of every sub-env (or read a non-callable attribute), as ``SyncVectorEnv.call``."""
+        return self._call_rows(name, range(self.num_envs), args, kwargs)
+
+    def _call_rows(self, name: str, rows, args, kwargs) -> tuple[Any, ...]:
+        rows = [int(i) for i in rows]
+        if name == "reset":
+            return self._reset_call(rows, *args, **kwargs)
+        if name == "render":
+            if args or kwargs:
+                raise TypeError("render() takes no arguments")
+            return tuple(self._render_row(i) for i in rows)
+        if name == "get_wrapper_attr":
+            return self._get_rows(args[0], rows)
+        if name in ("step", "close"):
+            raise ValueError(f"{name!r} cannot run on single sub-envs of the batched env; call the vector env's {name}()")
+        vals = self._get_rows(name, rows)
+        return tuple(v(*args, **kwargs) if callable(v) else v for v in vals)
+
+    def _reset_call(self, rows, *, seed: int | None = None, options: dict | None = None):
+        """``call("reset")``: reset these sub-envs each with ``seed`` (not seed + i, as each
+        ``env.reset(seed=s)`` of SyncVectorEnv's call would) -> tuple of (obs, info)."""
+        opts = check_options(self.spec_task, options)
+        self._reset_rows(rows, [seed] * len(rows), [opts] * len(rows))
+        self._needs_reset[rows] = False
+        return tuple((self._b.obs[i].copy(), self.reset_info(i)) for i in rows)
+
+    # rendering -----------------------------------------------------------------
+    def _trace_reset(self, i: int) -> None:
+        if self.render_mode is None or i not in self.render_envs:
+            return
+        from .render import Trace
+
+        self._traces[i] = Trace(self.control_dt_s)
+        self._trace_push(i)
+
+    def _trace_push(self, i: int) -> None:
+        v = self._b.out[i]
+        self._traces[i].push(v[K.O_X], v[K.O_REF], v[K.O_FORCE], v[K.O_P1], v[K.O_P2])
+
+    def _render_row(self, i: int):
+        if self.render_mode is None:
+            return None
+        if i not in self.render_envs:
+            raise ValueError(f"sub-env {i} is not rendered: pass render_envs=(..., {i}) to make_vec")
+        if i not in self._traces:  # before the first reset
+            return None
+        from .render import Renderer
+
+        if i not in self._renderers:
+            self._renderers[i] = Renderer(self.spec_task, self.render_mode)
+        return self._renderers[i].draw(self._b.states[i], self._traces[i], self._b.params[i])
+
+    def render(self) -> tuple | None:
+        """Frames (``rgb_array``) of the sub-envs in ``render_envs``, as a tuple; None without a render_mode."""
+        if self.render_mode is None:
+            return None
+        return tuple(self._render_row(i) for i in self.render_envs)
+
+    def close_extras(self, **kwargs: Any) -> None:
+        for r in self._renderers.values():
+            r.close()
+        self._renderers = {}

@@ -35,3 +35,62 @@ def test_sb3_algorithm_runs():
     model.learn(64)
     act, _ = model.predict(venv.reset(), deterministic=True)
     assert act.shape == (2, 2)
+
+
+def test_per_env_options_seeds_and_own_generator():
+    venv = SB3VecEnv("ServoPneumatic-v0", num_envs=4)
+    venv.seed(0)
+    venv.set_options([{"params": {"load_mass_kg": m}} for m in (0.1, 0.2, 0.3, 0.4)])
+    venv.reset()
+    assert [p.load_mass_kg for p in venv.get_attr("params")] == [0.1, 0.2, 0.3, 0.4]
+    assert [i["params"]["load_mass_kg"] for i in venv.reset_infos] == [0.1, 0.2, 0.3, 0.4]
+    np.random.seed(123)
+    state = np.random.get_state()[1].copy()
+    venv.seed(None)
+    venv.reset()  # no seed: each sub-env continues its own generator, np.random untouched
+    assert np.array_equal(np.random.get_state()[1], state)
+    a, b = SB3VecEnv("ServoPneumatic-v0", num_envs=2), SB3VecEnv("ServoPneumatic-v0", num_envs=2)
+    for v in (a, b):
+        v.seed(9)
+        v.reset()
+    assert np.array_equal(a.reset(), b.reset())  # unseeded resets after a seeded one: reproducible
+
+
+def test_indices_select_sub_envs():
+    venv = SB3VecEnv("ServoPneumatic-v0", num_envs=4)
+    venv.seed(1)
+    obs = venv.reset()
+    assert len(venv.get_attr("params", indices=[1, 3])) == 2
+    assert venv.get_attr("params", indices=2)[0] == venv.get_attr("params")[2]
+    assert venv.get_attr("nominal_params") == [venv.nominal_params] * 4
+    venv.set_attr("tag", "x", indices=[2])
+    assert venv.get_attr("tag", indices=[2]) == ["x"]
+    with pytest.raises(AttributeError):
+        venv.get_attr("tag", indices=[0])  # set on sub-env 2 only
+    with pytest.raises(ValueError, match="cannot set"):
+        venv.set_attr("nominal_params", None, indices=[0])
+    for _ in range(3):
+        venv.step(np.full((4, 2), 0.5, np.float32))
+    moved = venv.venv._b.states.copy()
+    (o0, info0), = venv.env_method("reset", indices=[0], seed=11)
+    single, _ = gym.make("ServoPneumatic-v0").reset(seed=11)
+    assert np.array_equal(o0, single) and venv.reset_infos[0]["params"] == info0["params"]
+    assert np.array_equal(venv.venv._b.states[1:], moved[1:])  # the others keep running
+    assert venv.env_method("reset", indices=[1]) and not np.array_equal(venv.venv._b.states[1], moved[1])
+    with pytest.raises(IndexError):
+        venv.get_attr("params", indices=[4])
+    assert obs.shape == (4, venv.observation_space.shape[0])
+
+
+def test_vec_video_recorder(tmp_path):
+    pytest.importorskip("moviepy")
+    from stable_baselines3.common.vec_env import VecVideoRecorder
+
+    venv = SB3VecEnv("ServoPneumatic-v0", num_envs=2, render_mode="rgb_array")
+    assert venv.metadata["render_fps"] == pytest.approx(1000.0)  # a frame per 1 ms step: real time
+    rec = VecVideoRecorder(venv, str(tmp_path), record_video_trigger=lambda s: s == 0, video_length=5)
+    rec.reset()
+    for _ in range(6):
+        rec.step(np.zeros((2, 2), np.float32))
+    rec.close()
+    assert list(tmp_path.glob("*.mp4"))

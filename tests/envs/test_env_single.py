@@ -211,3 +211,34 @@ def test_bad_constructor_kwargs():
         from pneumatic_gym.envs.servo_env import ServoPneumaticEnv
 
         ServoPneumaticEnv(render_mode="ascii")
+
+
+def test_docstring_figures_follow_the_preset():
+    """The env card's stroke and dead band are the paper preset's (no drift between prose and code)."""
+    import re
+
+    from pneumatic_gym.envs.servo_env import ServoPneumaticEnv
+
+    doc = ServoPneumaticEnv.__doc__
+    stroke = float(re.search(r"stroke ≈ ([0-9.]+) m", doc).group(1))
+    assert stroke == pytest.approx(ActuatorParams.paper().stroke_m, abs=5e-4)
+    band = float(re.search(r"\|a_j\| ≤ ([0-9.]+) \(paper preset,\s+0.5 A\)", doc).group(1))
+    env = gym.make("ServoPneumatic-v0", randomize=False)
+    assert band == pytest.approx(env.unwrapped.dead_band_action, abs=5e-4)
+    # below the dead band the valves stay shut: the chambers stay at ambient pressure
+    env.reset(seed=0)
+    for _ in range(200):
+        _, _, _, _, info = env.step(np.full(2, 0.9 * band, np.float32))
+    assert info["p1_pa"] == pytest.approx(ActuatorParams.paper().ambient_pressure_pa, rel=1e-3)
+
+
+def test_spec_json_round_trip_with_custom_nominal_params():
+    from gymnasium.envs.registration import EnvSpec
+
+    from pneumatic_gym.envs.randomization import RandomizationRanges
+
+    env = gym.make("ServoPneumaticForce-v0", nominal_params=ActuatorParams.paper().replace(load_mass_kg=0.3),
+                   ranges=RandomizationRanges(load_mass_kg=(0.0, 0.5)))
+    again = gym.make(EnvSpec.from_json(env.spec.to_json()))
+    assert again.unwrapped.spec_task == env.unwrapped.spec_task
+    assert np.array_equal(env.reset(seed=4)[0], again.reset(seed=4)[0])

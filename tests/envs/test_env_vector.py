@@ -16,7 +16,8 @@ def test_make_vec_builds_native_env(env_id):
     assert venv.max_episode_steps == 2000
     obs, info = venv.reset(seed=0)
     assert obs.shape == (4, venv.single_observation_space.shape[0]) and obs.dtype == np.float32
-    assert venv.observation_space.contains(obs) and len(info["params"]) == 4
+    assert venv.observation_space.contains(obs) and info["_params"].all()
+    assert len(info["params"]["load_mass_kg"]) == 4
     assert venv.obs_layout == gym.make(env_id).unwrapped.obs_layout
 
 

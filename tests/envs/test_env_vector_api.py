@@ -1,0 +1,102 @@
+"""The native batched env against Gymnasium's own SyncVectorEnv: info layout key by key,
+the 1.x attribute API (get_attr / set_attr / call) and render()."""
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import SyncVectorEnv
+
+N, T = 3, 4  # sub-envs, time limit (short: the rollout crosses autoresets)
+
+
+def assert_same_info(a, b, where):
+    assert set(a) == set(b), (where, set(a) ^ set(b))
+    for k in a:
+        if isinstance(a[k], dict):
+            assert_same_info(a[k], b[k], f"{where}.{k}")
+            continue
+        x, y = a[k], b[k]
+        assert isinstance(y, np.ndarray) and x.dtype == y.dtype and x.shape == y.shape, (where, k, x, y)
+        if x.dtype == object:
+            for u, v in zip(x, y):
+                assert (u is None and v is None) or np.array_equal(np.asarray(u), np.asarray(v)), (where, k)
+        else:
+            assert np.array_equal(x, y), (where, k, x, y)
+
+
+@pytest.mark.parametrize("mode", ["NextStep", "SameStep"])
+def test_info_layout_identical_to_sync_vector_env(env_id, mode):
+    native = gym.make_vec(env_id, num_envs=N, max_episode_steps=T, autoreset_mode=mode)
+    sync = SyncVectorEnv([lambda: gym.make(env_id, max_episode_steps=T) for _ in range(N)], autoreset_mode=mode)
+    (o1, i1), (o2, i2) = native.reset(seed=3), sync.reset(seed=3)
+    assert np.array_equal(o1, o2)
+    assert_same_info(i1, i2, "reset")
+    acts = np.random.default_rng(0).uniform(-1, 1, (2 * T + 2, N, 2)).astype(np.float32)
+    seen_final = False
+    for k, a in enumerate(acts):
+        r1, r2 = native.step(a), sync.step(a)
+        for x, y in zip(r1[:4], r2[:4]):
+            assert np.array_equal(x, y) and x.dtype == y.dtype, k
+        assert_same_info(r1[4], r2[4], f"step {k}")
+        seen_final |= "final_info" in r1[4]
+    assert seen_final == (mode == "SameStep")
+    assert "final_info_list" not in r1[4]
+
+
+def test_get_attr_is_per_sub_env_and_matches_sync():
+    native = gym.make_vec("ServoPneumatic-v0", num_envs=N)
+    sync = SyncVectorEnv([lambda: gym.make("ServoPneumatic-v0") for _ in range(N)])
+    native.reset(seed=1), sync.reset(seed=1)
+    for name in ("params", "nominal_params", "control_dt_s", "obs_layout", "action_space", "observation_space",
+                 "render_mode", "reward_terms"):
+        a, b = native.get_attr(name), sync.get_attr(name)
+        assert isinstance(a, tuple) and len(a) == N and a == b, name
+    assert len({p.load_mass_kg for p in native.get_attr("params")}) == N  # each its own draw
+    with pytest.raises(AttributeError):
+        native.get_attr("no_such_attribute")
+
+
+def test_set_attr_stores_new_attributes_per_env_and_refuses_shared_ones():
+    venv = gym.make_vec("ServoPneumatic-v0", num_envs=N)
+    venv.set_attr("curriculum_level", [0, 1, 2])
+    assert venv.get_attr("curriculum_level") == (0, 1, 2)
+    venv.set_attr("curriculum_level", 5)
+    assert venv.get_attr("curriculum_level") == (5, 5, 5)
+    for name in ("nominal_params", "params", "control_dt_s", "action_space"):
+        with pytest.raises(ValueError, match="cannot set"):
+            venv.set_attr(name, None)
+    with pytest.raises(ValueError):
+        venv.set_attr("curriculum_level", [1, 2])
+
+
+def test_call_resets_each_sub_env_like_single_envs():
+    venv = gym.make_vec("ServoPneumatic-v0", num_envs=N)
+    out = venv.call("reset", seed=7)
+    single_obs, single_info = gym.make("ServoPneumatic-v0").reset(seed=7)
+    assert len(out) == N and all(np.array_equal(o, single_obs) for o, _ in out)
+    assert out[0][1]["params"] == single_info["params"]
+    assert venv.call("control_dt_s") == (1e-3,) * N
+    with pytest.raises(ValueError):
+        venv.call("step", np.zeros(2))
+
+
+def test_render_first_env_or_the_ones_asked_for():
+    venv = gym.make_vec("ServoPneumaticForce-v0", num_envs=N, render_mode="rgb_array")
+    assert venv.render() == (None,)  # nothing to draw before the first reset
+    venv.reset(seed=0)
+    (f0,) = venv.render()
+    assert f0.dtype == np.uint8 and f0.ndim == 3 and f0.shape[2] == 3
+    for _ in range(30):
+        venv.step(np.full((N, 2), 0.8, np.float32))
+    (f1,) = venv.render()
+    assert f1.shape == f0.shape and not np.array_equal(f0, f1)
+    two = gym.make_vec("ServoPneumaticForce-v0", num_envs=N, render_mode="rgb_array", render_envs=(0, 2))
+    two.reset(seed=0)
+    frames = two.render()
+    assert len(frames) == 2 and np.array_equal(frames[0], f0) and not np.array_equal(frames[1], f0)
+    with pytest.raises(ValueError, match="not rendered"):
+        two.call("render")  # sub-env 1 keeps no trace
+    assert venv.metadata["render_fps"] == pytest.approx(50.0)
+    with pytest.raises(ValueError):
+        gym.make_vec("ServoPneumatic-v0", num_envs=2, render_mode="human")
+    venv.close()
+    two.close()
