@@ -43,7 +43,7 @@ class Evaluator:
 
     def rows(self, u: np.ndarray) -> tuple[pg.ActuatorParams, list[dict], float]:
         params = S.to_params(S.from_unit(u))
-        trajs = F.run_paper(params)
+        trajs = F.run_paper(params, on_fault="ignore")
         rows = F.evaluate(trajs, 0.5 * params.stroke_m)
         faults = sum(tr.fault != 0 for tr in trajs.values())
         return params, rows, F.objective(rows) + 100.0 * faults

@@ -87,9 +87,10 @@ BY_KEY = {f.key: f for f in FIGURES}
 PAIRS = (("e", "i"), ("f", "j"), ("g", "k"), ("h", "l"))
 
 
-def run_paper(params: pg.ActuatorParams) -> dict[str, pg.Trajectory]:
-    """Simulate (a)-(l) with ``params`` (the load of (b), (d) is set by the scenarios)."""
-    return {k: pg.simulate(**kw) for k, kw in pg.paper_scenarios(params).items()}
+def run_paper(params: pg.ActuatorParams, on_fault: str = "warn") -> dict[str, pg.Trajectory]:
+    """Simulate (a)-(l) with ``params`` (the load of (b), (d) is set by the scenarios);
+    ``on_fault`` as in :func:`pneumatic_gym.simulate` (the calibration scores faults: "ignore")."""
+    return {k: pg.simulate(**kw, on_fault=on_fault) for k, kw in pg.paper_scenarios(params).items()}
 
 
 def values(trajs: dict[str, pg.Trajectory], half_stroke_m: float) -> dict[str, float]:

@@ -1,8 +1,10 @@
 """Physical parameters of the actuator, in SI, with validation and the ``paper`` preset.
 
 Every field carries its unit, its valid range and a one-line meaning in ``PARAMETER_TABLE``
-(a test ties the README's table to it). :meth:`ActuatorParams.paper` loads the calibrated
-preset from ``data/paper_preset.json``, where every value records whether it is *sourced*
+(a test ties the README's table to it). Every edge of every range simulates the paper's runs
+without a numerical fault (tests/test_range_edges.py); edges that could not were pulled in:
+bore <= 0.3 m, dead volumes >= 1e-8 m^3, F_c >= 0.05 N, laminar_pressure_ratio <= 0.9999.
+:meth:`ActuatorParams.paper` loads the calibrated preset from ``data/paper_preset.json``, where every value records whether it is *sourced*
 (datasheet, paper or physics), *derived* (follows from the paper's results) or
 *calibrated* (fitted by ``experiments/calibrate.py`` inside the ranges of MODEL_NOTES).
 """
@@ -54,11 +56,11 @@ class ActuatorParams:
     supply_pressure_pa: float = _f(701325.0, "Pa", 0.0, 5e6, "absolute supply pressure p_sup", True)
     supply_temperature_k: float = _f(293.15, "K", 150.0, 500.0, "supply air temperature T_sup")
     # cylinder
-    bore_diameter_m: float = _f(0.010, "m", 0.0, 1.0, "piston (bore) diameter D", True)
+    bore_diameter_m: float = _f(0.010, "m", 0.0, 0.3, "piston (bore) diameter D", True)
     rod_diameter_m: float = _f(0.004, "m", 0.0, 1.0, "rod diameter d (< D)", True)
     stroke_m: float = _f(0.15, "m", 0.0, 10.0, "stroke L_r; x runs from -L_r/2 to +L_r/2", True)
-    dead_volume_1_m3: float = _f(1e-6, "m^3", 0.0, 1e-2, "dead volume of chamber 1 at x = -L_r/2", True)
-    dead_volume_2_m3: float = _f(1e-6, "m^3", 0.0, 1e-2, "dead volume of chamber 2 at x = +L_r/2", True)
+    dead_volume_1_m3: float = _f(1e-6, "m^3", 1e-8, 1e-2, "dead volume of chamber 1 at x = -L_r/2")
+    dead_volume_2_m3: float = _f(1e-6, "m^3", 1e-8, 1e-2, "dead volume of chamber 2 at x = +L_r/2")
     piston_mass_kg: float = _f(0.1, "kg", 0.0, 1e3, "moving mass of piston and rod M_p", True)
     load_mass_kg: float = _f(0.0, "kg", 0.0, 1e4, "load mass M_l")
     inclination_rad: float = _f(0.0, "rad", -math.pi / 2, math.pi / 2, "inclination phi; +pi/2 = rod up, gravity opposes +x")
@@ -69,7 +71,7 @@ class ActuatorParams:
     bristle_stiffness_n_per_m: float = _f(3e5, "N/m", 0.0, 1e9, "LuGre sigma_0", True)
     bristle_damping_n_s_per_m: float = _f(100.0, "N s/m", 0.0, 1e6, "LuGre sigma_1")
     viscous_friction_n_s_per_m: float = _f(5.0, "N s/m", 0.0, 1e6, "LuGre sigma_2")
-    coulomb_friction_n: float = _f(1.0, "N", 0.0, 1e5, "Coulomb friction F_c", True)
+    coulomb_friction_n: float = _f(1.0, "N", 0.05, 1e5, "Coulomb friction F_c")
     static_friction_n: float = _f(1.3, "N", 0.0, 1e5, "static (breakaway) friction F_s >= F_c", True)
     stribeck_velocity_m_per_s: float = _f(0.01, "m/s", 0.0, 10.0, "Stribeck velocity v_s", True)
     # leakage
@@ -93,7 +95,7 @@ class ActuatorParams:
     tube_roughness_m: float = _f(1.5e-6, "m", 0.0, 1e-3, "tube wall roughness e_r")
     tube_volume_in_chamber: float = _f(0.0, "-", 0.0, 1.0, "1: add the tube's volume to each dead volume; 0: pipe carries no volume (R&H)")
     # numerics of the orifice model
-    laminar_pressure_ratio: float = _f(0.999, "-", 0.9, 1.0, "p_d/p_u above which orifice flow is linear in dp (ISO 6358 style)")
+    laminar_pressure_ratio: float = _f(0.999, "-", 0.9, 0.9999, "p_d/p_u above which orifice flow is linear in dp (ISO 6358 style)")
     # compliant environment for force control (0 stiffness = none)
     contact_position_m: float = _f(0.0, "m", -10.0, 10.0, "rod position where the environment is touched")
     contact_stiffness_n_per_m: float = _f(0.0, "N/m", 0.0, 1e8, "environment stiffness; 0 = no environment")

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, fields
 from typing import Callable, Union
 
@@ -55,6 +56,38 @@ class Trajectory:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
+FAULT_NAMES = {L.FAULT_NONFINITE: "non-finite state", L.FAULT_PRESSURE: "pressure or temperature out of range"}
+ON_FAULT = ("warn", "raise", "ignore")
+
+
+class SimulationFaultWarning(RuntimeWarning):
+    """The integration faulted: the trajectory is frozen from ``time_s`` on (``fault`` = ``code``)."""
+
+    def __init__(self, message: str, code: float = 0.0, time_s: float = math.nan):
+        super().__init__(message)
+        self.code, self.time_s = code, time_s
+
+
+class SimulationFault(RuntimeError):
+    """``simulate(..., on_fault="raise")``: the integration faulted (``code``, ``time_s``)."""
+
+    def __init__(self, message: str, code: float = 0.0, time_s: float = math.nan):
+        super().__init__(message)
+        self.code, self.time_s = code, time_s
+
+
+def _report_fault(rows: np.ndarray, sample_dt_s: float, on_fault: str) -> None:
+    code = float(rows[-1, L.FAULT])
+    if code == 0.0 or on_fault == "ignore":
+        return
+    k = int(np.flatnonzero(rows[:, L.FAULT] != 0.0)[0])
+    msg = (f"simulate(): integration fault {code:g} ({FAULT_NAMES.get(code, 'unknown')}) in the step ending at "
+           f"t = {k * sample_dt_s:.6g} s; the trajectory is frozen from there on (Trajectory.fault = {code:g})")
+    if on_fault == "raise":
+        raise SimulationFault(msg, code, k * sample_dt_s)
+    warnings.warn(SimulationFaultWarning(msg, code, k * sample_dt_s), stacklevel=3)
+
+
 def _as_currents(currents_a: Currents) -> Callable[[float], tuple]:
     if callable(currents_a):
         return currents_a
@@ -67,14 +100,20 @@ def _as_currents(currents_a: Currents) -> Callable[[float], tuple]:
 def simulate(params: ActuatorParams, duration_s: float, currents_a: Currents, *,
              f_ext_n: Force = 0.0, x0_m: float = 0.0, p1_0_pa: float | None = None,
              p2_0_pa: float | None = None, dt_s: float | None = None,
-             sample_dt_s: float = 1e-4) -> Trajectory:
+             sample_dt_s: float = 1e-4, on_fault: str = "warn") -> Trajectory:
     """Simulate the actuator open loop from rest.
 
     currents_a: (i1, i2) [A] or a callable t -> (i1, i2); f_ext_n: force [N] opposing +x,
     constant or callable t -> F. Both are sampled at the start of each ``sample_dt_s`` and
     held (zero-order hold). Pressures default to ambient, temperatures to ambient.
     dt_s: integration step (default ``DEFAULT_DT_S``); ``sample_dt_s`` must be a multiple.
+    on_fault: what a numerical fault of the integration does (the state then freezes and
+    ``Trajectory.fault`` holds a ``layout.FAULT_*`` code): "warn" (default) issues a
+    :class:`SimulationFaultWarning` naming the code and the time, "raise" raises
+    :class:`SimulationFault`, "ignore" only sets ``fault`` (for searches that score faults).
     """
+    if on_fault not in ON_FAULT:
+        raise ValueError(f"on_fault = {on_fault!r}: choose from {ON_FAULT}")
     if not isinstance(params, ActuatorParams):
         raise TypeError(f"params must be ActuatorParams, got {type(params).__name__}")
     dt = DEFAULT_DT_S if dt_s is None else dt_s
@@ -106,6 +145,7 @@ def simulate(params: ActuatorParams, duration_s: float, currents_a: Currents, *,
         inputs[k] = (i1, i2, f)
         if k + 1 < n:
             advance(state, hist, prm, float(i1), float(i2), f, dt, n_sub, diag)
+    _report_fault(rows, sample_dt_s, on_fault)
     return Trajectory(
         t=np.arange(n) * sample_dt_s, x=rows[:, L.X], v=rows[:, L.V], a=dg[:, L.D_ACCEL],
         z=rows[:, L.Z], p1=rows[:, L.P1], p2=rows[:, L.P2], T1=rows[:, L.T1], T2=rows[:, L.T2],
