@@ -25,8 +25,8 @@ from pneumatic_gym.envs import ENV_IDS
 class Args:
     """Train PPO or SAC on a pneumatic_gym task; writes runs/<name>/."""
 
-    algo: str = "ppo"
-    """RL algorithm: ppo or sac"""
+    algo: Optional[str] = None
+    """RL algorithm: ppo or sac (default ppo; with --resume it must match the run's, or be left out)"""
     env_id: str = "ServoPneumatic-v0"
     """task: ServoPneumatic-v0 (position) or ServoPneumaticForce-v0 (force)"""
     name: Optional[str] = None
@@ -55,7 +55,7 @@ class Args:
     """show a progress bar"""
 
     def __post_init__(self):
-        if self.algo not in ALGOS:
+        if self.algo is not None and self.algo not in ALGOS:
             raise ValueError(f"--algo {self.algo!r}: valid {list(ALGOS)}")
         if self.env_id not in ENV_IDS:
             raise ValueError(f"--env-id {self.env_id!r}: valid {list(ENV_IDS)}")
@@ -81,9 +81,13 @@ def resolve(args: Args) -> tuple[dict, Path, bool]:
     if args.resume:
         run = Path(args.resume)
         cfg = read_config(run)
+        if args.algo is not None and args.algo != cfg["args"]["algo"]:
+            raise ValueError(f"--algo {args.algo} conflicts with {run}, a {cfg['args']['algo']} run: leave --algo "
+                             "out to resume it, or start a new run")
         if args.total_timesteps is not None:  # allow extending a finished run
             cfg["hyperparams"]["total_timesteps"] = args.total_timesteps
         return cfg, run, True
+    args.algo = args.algo or "ppo"
     hp = load_hyperparams(args.algo, args.env_id, args.config_dir or CONFIG_DIR)
     for key in ("total_timesteps", "n_envs"):
         if getattr(args, key) is not None:
@@ -105,7 +109,7 @@ def resolve(args: Args) -> tuple[dict, Path, bool]:
 
 def main(argv=None) -> Path:
     args = cli.parse(Args, argv, description=__doc__)
-    from agents.training import RunFolderError, train, write_config
+    from agents.training import RunFolderError, steps_done, train, write_config
 
     try:
         cfg, run, resuming = resolve(args)
@@ -114,6 +118,11 @@ def main(argv=None) -> Path:
     if not resuming:
         write_config(run, cfg)
     try:
+        done, total = steps_done(run) if resuming else None, int(cfg["hyperparams"]["total_timesteps"])
+        if done is not None and done >= total and (run / "model.zip").exists():
+            print(f"train.py: {run} is already finished ({done} of {total} steps); nothing to do. "
+                  f"Pass --total-timesteps N > {done} to extend it.")
+            return run / "model.zip"
         path = train(cfg, run, resume=resuming, progress_bar=cfg["args"]["progress_bar"] and args.progress_bar)
     except RunFolderError as exc:
         raise SystemExit(f"train.py: error: {exc}")

@@ -8,7 +8,7 @@ A run folder ``runs/<name>/`` holds
 | model.zip, vecnormalize.pkl | final model and its observation normalizer                  |
 | best_model.zip, best_vecnormalize.pkl | the best model of the periodic evaluations       |
 | checkpoints/last*.{zip,pkl}, checkpoints/state.json | newest checkpoint (resume point)   |
-| evaluations.csv, tb/      | periodic evaluation results, TensorBoard logs               |
+| evaluations.csv, tb/      | periodic evaluations (wall_time_s: seconds since the run began), TensorBoard logs |
 
 Every file is written to a temporary name and moved with ``os.replace``, so a run killed at
 any moment leaves either the previous or the new file, never half of one. ``--resume``
@@ -98,8 +98,13 @@ def _callbacks(run: Path, eval_env, eval_freq: int, eval_episodes: int, checkpoi
         def _on_training_start(self):
             self.last_eval = self.last_ckpt = self.num_timesteps
             state = _read_state(run)
+            self.t0 = time.monotonic()  # evaluations.csv's wall_time_s: seconds since the run began
             if state:
                 self.best = state.get("best_mean_reward", -np.inf)
+                self.t0 -= float(state.get("elapsed_s", 0.0))
+
+        def elapsed_s(self) -> float:
+            return time.monotonic() - self.t0
 
         def _on_step(self) -> bool:
             if eval_freq and self.num_timesteps - self.last_eval >= eval_freq:
@@ -107,7 +112,7 @@ def _callbacks(run: Path, eval_env, eval_freq: int, eval_episodes: int, checkpoi
                 self._evaluate()
             if checkpoint_freq and self.num_timesteps - self.last_ckpt >= checkpoint_freq:
                 self.last_ckpt = self.num_timesteps
-                save_checkpoint(run, self.model, self.best)
+                save_checkpoint(run, self.model, self.best, self.elapsed_s())
             return True
 
         def _evaluate(self):
@@ -120,7 +125,7 @@ def _callbacks(run: Path, eval_env, eval_freq: int, eval_episodes: int, checkpoi
                 w = csv.writer(fh)
                 if new:
                     w.writerow(["timesteps", "mean_reward", "std_reward", "wall_time_s"])
-                w.writerow([self.num_timesteps, f"{mean:.6g}", f"{std:.6g}", f"{time.time():.0f}"])
+                w.writerow([self.num_timesteps, f"{mean:.6g}", f"{std:.6g}", f"{self.elapsed_s():.1f}"])
             if mean > self.best:
                 self.best = mean
                 atomic_save(self.model, run / "best_model.zip")
@@ -131,6 +136,12 @@ def _callbacks(run: Path, eval_env, eval_freq: int, eval_episodes: int, checkpoi
 
 class RunFolderError(ValueError):
     """A run folder whose checkpoint cannot be resumed (damaged or incomplete)."""
+
+
+def steps_done(run: Path) -> int | None:
+    """Env steps of the run's newest checkpoint (None: no checkpoint yet)."""
+    state = _read_state(Path(run))
+    return None if state is None else int(state["num_timesteps"])
 
 
 def _read_state(run: Path) -> dict | None:
@@ -147,7 +158,7 @@ def _read_state(run: Path) -> dict | None:
     return state
 
 
-def save_checkpoint(run: Path, model, best: float) -> None:
+def save_checkpoint(run: Path, model, best: float, elapsed_s: float = 0.0) -> None:
     """Model, normalizer (and SAC's replay buffer), then state.json last: state.json only
     ever names a complete checkpoint."""
     d = run / CHECKPOINT_DIR
@@ -158,6 +169,7 @@ def save_checkpoint(run: Path, model, best: float) -> None:
         atomic_save_replay_buffer(model, d / "last_replay_buffer.pkl")
     atomic_write_text(d / STATE_FILE, json.dumps({"num_timesteps": int(model.num_timesteps),
                                                   "best_mean_reward": float(best),
+                                                  "elapsed_s": float(elapsed_s),
                                                   "time": time.strftime("%Y-%m-%dT%H:%M:%S")}))
 
 
@@ -201,7 +213,7 @@ def train(cfg: dict[str, Any], run: Path, resume: bool = False, progress_bar: bo
                         int(args["checkpoint_freq"]))
         model.learn(remaining, callback=cb, progress_bar=progress_bar, reset_num_timesteps=not state,
                     tb_log_name="run")
-        save_checkpoint(run, model, cb.best)
+        save_checkpoint(run, model, cb.best, cb.elapsed_s())
     atomic_save(model, run / "model.zip")
     atomic_save(model.get_env(), run / "vecnormalize.pkl")
     venv.close()

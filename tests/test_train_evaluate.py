@@ -164,3 +164,22 @@ def test_corrupt_run_folder_gets_a_clear_error(tmp_path, victim, needle):
                            "--n-random-plants", "0", "--n-steps", "20", "--figures", "false", "--progress-bar", "false"])
         else:
             train.main(["--resume", str(runs / "r"), "--total-timesteps", "512", "--progress-bar", "false"])
+
+
+def test_resume_of_a_finished_run_says_so_and_a_conflicting_algo_is_an_error(tmp_path, capsys):
+    import csv
+
+    cfg = _configs(tmp_path, "ppo")
+    runs = tmp_path / "runs"
+    train.main(["--algo", "ppo", "--config-dir", str(cfg), "--runs-dir", str(runs), "--name", "done", *FAST])
+    run = runs / "done"
+    rows = list(csv.DictReader((run / "evaluations.csv").open()))
+    assert rows and all(0.0 <= float(r["wall_time_s"]) < 600.0 for r in rows)  # elapsed seconds, not Unix time
+    stamp = (run / "model.zip").stat().st_mtime_ns
+    capsys.readouterr()
+    train.main(["--resume", str(run), "--progress-bar", "false"])
+    assert "already finished (256 of 256 steps)" in capsys.readouterr().out
+    assert (run / "model.zip").stat().st_mtime_ns == stamp
+    train.main(["--resume", str(run), "--algo", "ppo", "--progress-bar", "false"])  # the run's own algo is fine
+    with pytest.raises(SystemExit, match="conflicts"):
+        train.main(["--resume", str(run), "--algo", "sac"])
