@@ -22,7 +22,9 @@ def table(summary: dict) -> str:
     cols = [(k, h, 1.0 if force and k != "air_consumption_kg" and k != "action_smoothness" else s)
             for k, h, s in COLS]
     strongest = summary.get("strongest_baseline")
-    head = [h for _, h, _ in cols] + ([f"RMSE/{strongest}", f"ITAE/{strongest}"] if strongest else [])
+    u = "N" if force else "mm"
+    units = {"RMSE": f" [{u}]", "ITAE": f" [{u} s^2]", "ss error": f" [{u}]"}
+    head = [h + units.get(h, "") for _, h, _ in cols] + ([f"RMSE/{strongest}", f"ITAE/{strongest}"] if strongest else [])
     lines = ["| policy | seed | " + " | ".join(head) + " |", "|---" * (len(head) + 2) + "|"]
     groups = defaultdict(list)
     for name, agg in summary["agents"].items():
