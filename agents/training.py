@@ -199,7 +199,9 @@ def train(cfg: dict[str, Any], run: Path, resume: bool = False, progress_bar: bo
         except Exception as exc:  # truncated zip/pickle, wrong algorithm, missing file
             raise RunFolderError(f"{ck}: cannot load the checkpoint ({type(exc).__name__}: {exc}); "
                              f"delete {ck} to restart the run from scratch") from exc
-        done = int(state["num_timesteps"])
+        # the model's own count: a kill between the model file and state.json leaves a model
+        # newer than state.json names, and its steps must not be trained twice
+        done = max(int(state["num_timesteps"]), int(model.num_timesteps))
         venv.seed(seed + done)  # fresh episodes, not a replay of the first ones
     else:
         venv = VecNormalize(venv, gamma=hp.get("gamma", 0.99), **norm)

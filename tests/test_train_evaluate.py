@@ -110,7 +110,11 @@ def test_killed_run_resumes_from_checkpoint(tmp_path):
         time.sleep(0.5)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
-    done = json.loads(state.read_text())["num_timesteps"]
+    from stable_baselines3 import PPO
+
+    named = json.loads(state.read_text())["num_timesteps"]
+    # the kill may land between the checkpoint's model file and state.json: resume from the newer
+    done = max(named, PPO.load(str(runs / "k/checkpoints/last.zip"), device="cpu").num_timesteps)
     assert 0 < done < 100_000 and not (runs / "k/model.zip").exists()
     train.main(["--resume", str(runs / "k"), "--total-timesteps", str(done + 256), "--progress-bar", "false"])
     assert json.loads(state.read_text())["num_timesteps"] == done + 256
