@@ -1,7 +1,8 @@
 """Rendering: a cylinder drawing (chambers coloured by pressure, rod, reference marker) above
 a plot of the last half second. Matplotlib with persistent artists; in "rgb_array" mode the
 static parts (axes, ticks, legend) are drawn once and each frame restores that background and
-draws only the moving artists (blitting): about 2 ms a frame instead of ~20 ms for a full redraw."""
+draws only the moving artists (blitting); the text labels are static and only the numbers are
+redrawn: about 4 ms a frame on this machine instead of ~20 ms for a full redraw."""
 from __future__ import annotations
 
 from collections import deque
@@ -74,7 +75,10 @@ class Renderer:
         (self.ref_mark,) = ax.plot([0, 0], [-1.45, 1.45], "r-", lw=2)
         if self.force:
             self.wall = ax.add_patch(Rectangle((0, -1.5), 0.12 * h, 3.0, color="C2", alpha=0.6))
-        self.txt = ax.text(-h * 1.1, 1.25, "", fontsize=9)
+        # the labels are static (drawn once into the background); only the numbers are redrawn:
+        # glyph rendering is most of a frame's cost
+        ax.text(-h * 1.1, 1.25, "p1/p2, x, v:", fontsize=9)
+        self.txt = ax.text(-h * 0.45, 1.25, "", fontsize=9)
         ax2 = self.ax_hist = self.fig.add_axes([0.12, 0.1, 0.84, 0.44])
         (self.l_y,) = ax2.plot([], [], "C0-", label="force [N]" if self.force else "x [mm]")
         (self.l_r,) = ax2.plot([], [], "r--", label="reference")
@@ -113,8 +117,7 @@ class Renderer:
         t = (np.arange(len(rows)) - (len(rows) - 1)) * trace.dt_s
         self.l_y.set_data(t, y)
         self.l_r.set_data(t, r)
-        self.txt.set_text(f"p1 {state[L.P1] / 1e5:5.2f} bar   p2 {state[L.P2] / 1e5:5.2f} bar   "
-                          f"x {x * 1e3:6.1f} mm   v {state[L.V]:5.2f} m/s   ref {ref:.4g}")
+        self.txt.set_text(f"{state[L.P1] / 1e5:.2f}/{state[L.P2] / 1e5:.2f} bar {x * 1e3:.1f} mm {state[L.V]:.2f} m/s")
         canvas = self.fig.canvas
         if self.mode == "human":
             canvas.draw()
