@@ -82,9 +82,18 @@ def stale_notes(env_id: str, gains_dir: str | Path, baselines: list[str], polici
         if p.config is None:
             out.append(f"{p.name}: no config.yaml beside the model, so its simulator fingerprint is unknown")
             continue
-        fp = (yaml.safe_load(p.config.read_text()) or {}).get(FINGERPRINT_KEY)
+        cfg = yaml.safe_load(p.config.read_text()) or {}
+        fp = cfg.get(FINGERPRINT_KEY)
         if fp != now:
             out.append(f"{p.name} ({p.config.parent}) was trained on simulator {fp}, now {now}")
+        res = (cfg.get("hyperparams") or {}).get("residual")
+        if res:  # the baseline under a residual policy must still act as it did in training
+            from agents.residual import base_fingerprint
+
+            was, base_now = res.get("base_fingerprint"), base_fingerprint(p.env_id, res["base"], res["gains"])
+            if was != base_now:
+                out.append(f"{p.name}: its base controller {res['base']} now acts differently (behaviour "
+                           f"{base_now}, trained on {was}): retrain it or restore the baseline's code")
     return out
 
 

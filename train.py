@@ -97,6 +97,11 @@ def resolve(args: Args) -> tuple[dict, Path, bool]:
         from agents.baselines import get
 
         hp["residual"] = {**hp["residual"], "gains": get(hp["residual"]["base"]).entry(args.env_id)["gains"]}
+    if hp.get("residual") and "base_fingerprint" not in hp["residual"]:
+        from agents.residual import base_fingerprint
+
+        res = hp["residual"]
+        hp["residual"] = {**res, "base_fingerprint": base_fingerprint(args.env_id, res["base"], res["gains"])}
     name = args.name or f"{args.env_id}__{args.algo}__{args.seed}__{int(time.time())}"
     run = Path(args.runs_dir) / name
     if (run / "config.yaml").exists():

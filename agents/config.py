@@ -22,7 +22,7 @@ RUNNER_KEYS = {
     "env_kwargs": "keyword arguments of gym.make for the training env",
     "eval_env_kwargs": "overrides of env_kwargs for the periodic evaluation env",
     "residual": "residual RL on a baseline: {base: cascade, scale: (0, 2]} (agents/residual.py); train.py "
-                "copies the baseline's tuned gains in as 'gains'",
+                "copies the baseline's tuned gains in as 'gains' and its behaviour hash as 'base_fingerprint'",
 }
 _ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu", "gelu")
 
@@ -75,7 +75,7 @@ def validate(hp: dict[str, Any], algo: str, where: str = "config") -> None:
     if res is not None:
         from .baselines import BASELINES
 
-        if not isinstance(res, dict) or res.get("base") not in BASELINES or set(res) - {"base", "scale", "gains"}:
+        if not isinstance(res, dict) or res.get("base") not in BASELINES or set(res) - {"base", "scale", "gains", "base_fingerprint"}:
             raise ConfigError(f"{where}: residual = {res!r}; {RUNNER_KEYS['residual']}, base in {list(BASELINES)}")
         sc = res.get("scale", 1.0)
         if isinstance(sc, bool) or not isinstance(sc, (int, float)) or not 0 < sc <= 2:

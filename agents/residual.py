@@ -20,6 +20,39 @@ def base_policy(env, base: str, gains: dict):
     return b.policy(env, b.gains_type()(**gains))
 
 
+FINGERPRINT_EPISODES = (("step", 0), ("sine", 1))
+"""(reference kind, reset seed) of the randomized episodes that fingerprint a baseline."""
+
+
+def base_fingerprint(env_id: str, base: str, gains: dict, n_steps: int = 300) -> str:
+    """sha256 (16 hex digits) of the baseline's actions, at full precision, over fixed seeded
+    episodes of the training distribution: the gains frozen into a residual run do not freeze
+    the baseline's *code*; this does (evaluate.py warns when it changed)."""
+    import hashlib
+
+    import gymnasium as gym
+
+    import pneumatic_gym  # noqa: F401  (registers the ids)
+
+    h = hashlib.sha256()
+    env = gym.make(env_id, randomize=True)
+    try:
+        agent = base_policy(env, base, gains)
+        for kind, seed in FINGERPRINT_EPISODES:
+            obs, _ = env.reset(seed=seed, options={"reference": {"kind": kind}})
+            start = True
+            for _ in range(n_steps):
+                a, _ = agent.predict(obs[None], episode_start=np.array([start]))
+                start = False
+                h.update(np.ascontiguousarray(a, dtype=np.float32).tobytes())
+                obs, _, term, trunc, _ = env.step(a[0])
+                if term or trunc:
+                    break
+    finally:
+        env.close()
+    return h.hexdigest()[:16]
+
+
 def combine(base_action: np.ndarray, residual: np.ndarray, scale: float) -> np.ndarray:
     """The applied action: base + scale * residual, clipped to the action box [-1, 1]."""
     return np.clip(np.asarray(base_action, dtype=np.float32) + np.float32(scale) * np.asarray(residual, np.float32),

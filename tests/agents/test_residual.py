@@ -71,3 +71,24 @@ def test_residual_run_trains_and_benchmarks(tmp_path):
                    "--n-steps", "60", "--progress-bar", "false", "--figures", "false"])
     summary = json.loads((out / "summary.json").read_text())
     assert "residual on cascade" in summary["agents"]["res"]["label"]
+
+
+def test_base_fingerprint_follows_the_baselines_behaviour_and_evaluate_warns(tmp_path):
+    import shutil
+
+    from agents.loading import load_run, shipped_policies
+    from agents.residual import base_fingerprint
+
+    g = CascadeGains().to_dict()
+    fp = base_fingerprint("ServoPneumatic-v0", "cascade", g, n_steps=50)
+    assert fp == base_fingerprint("ServoPneumatic-v0", "cascade", g, n_steps=50)
+    assert fp != base_fingerprint("ServoPneumatic-v0", "cascade", {**g, "omega_rad_s": 41.0}, n_steps=50)
+    # a shipped residual policy whose recorded base behaviour differs is reported as stale
+    src = next(p for p in shipped_policies() if "residual" in p.name)
+    run = tmp_path / src.name
+    shutil.copytree(src, run)
+    cfg = yaml.safe_load((run / "config.yaml").read_text())
+    cfg["hyperparams"]["residual"]["base_fingerprint"] = "0" * 16
+    (run / "config.yaml").write_text(yaml.safe_dump(cfg, sort_keys=False))
+    notes = evaluate.stale_notes("ServoPneumatic-v0", None, [], [load_run(run)])
+    assert any("acts differently" in n for n in notes)

@@ -67,6 +67,7 @@ hyperparams:
       force_ki_1_per_s: 20.0
       approach_speed_m_per_s: 0.05
       force_kv_1_per_s: 20.0
+    base_fingerprint: bb6c4622ebb215b2
   sde_sample_freq: 32
   total_timesteps: 8000000
   use_sde: true

@@ -53,6 +53,7 @@ hyperparams:
       force_ki_1_per_s: 20.0
       approach_speed_m_per_s: 0.05
       force_kv_1_per_s: 20.0
+    base_fingerprint: bb6c4622ebb215b2
   learning_rate: 0.0003
   buffer_size: 300000
   batch_size: 256
