@@ -19,7 +19,7 @@ import math
 import shlex
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -80,10 +80,11 @@ def training_episodes(n: int, seed: int) -> list[Episode]:
             for k in range(n)]
 
 
-def objective(policy, env_id: str, episodes: list[Episode], n_steps: int, envs=None) -> float:
-    """Sum of ITAE over the episodes, plus FAULT_PENALTY per faulted or shortened episode."""
+def objective(policy, env_id: str, episodes: list[Episode], n_steps: int, envs: list) -> float:
+    """Sum of ITAE over the episodes (``envs``: one made per episode, reused), plus
+    FAULT_PENALTY per faulted or shortened episode."""
     key = "force_n" if task_of(env_id) == "force" else "x_m"
-    dt = float(envs[0].unwrapped.control_dt_s) if envs else 1e-3
+    dt = float(envs[0].unwrapped.control_dt_s)
     total = 0.0
     for tr in rollout(policy, env_id, episodes, n_steps, envs=envs):
         total += itae(tr["ref"] - tr[key], dt)
@@ -138,7 +139,7 @@ def tune(controller: str, env_id: str, args: Args) -> dict:
         pass
     for e in envs:
         e.close()
-    return {"gains": to_gains(best[1]).__dict__ if not hasattr(gtype, "to_dict") else to_gains(best[1]).to_dict(),
+    return {"gains": asdict(to_gains(best[1])),
             "objective_itae_sum": best[0], "objective": "sum of ITAE [unit s^2] over the episodes",
             "evaluations": evals[0], "wall_time_s": round(time.time() - t0, 1),
             "training_set": {"env_kwargs": dict(TRAINING_ENV_KWARGS), "seeds": [e.seed for e in episodes],
