@@ -11,6 +11,12 @@ scenarios. Search in the log10 box the controller declares (``SEARCH`` in its mo
 seeded Sobol screen (after the hand design: the gains class's defaults with the module's
 ``START[task]`` overrides, which also fix the untuned fields), then Nelder-Mead from the best point, stopped by ``--max-evals`` or
 ``--max-time-s``. One process, one core.
+
+``--ss-weight-s2 w`` adds w times the summed steady-state error (the suite's definition:
+mean |e| over the last 20 % of each constant stretch after a jump, per episode with steps)
+to the ITAE sum, for settling on short holds; 0 (the default) is the ITAE-only objective
+every shipped entry was tuned with. ``--start-gains FILE`` starts the search from that
+file's entry for the task instead of the hand design (a refinement with a new objective).
 """
 
 from __future__ import annotations
@@ -26,7 +32,7 @@ import numpy as np
 
 from agents import cli
 from agents.baselines import BASELINES, GAINS_DIR, get
-from agents.metrics import itae
+from agents.metrics import itae, step_metrics
 from agents.provenance import FINGERPRINT_KEY, simulator_fingerprint
 from agents.rollout import Episode, rollout
 from pneumatic_gym.atomic import atomic_write_text
@@ -59,6 +65,10 @@ class Args:
     """control steps per episode (0: the registered episode length)"""
     gains_dir: str = str(GAINS_DIR)
     """folder of the <controller>.json files (other tasks' entries are kept)"""
+    ss_weight_s2: float = 0.0
+    """weight [s^2] of the summed steady-state error [m or N] added to the ITAE sum (0: ITAE only)"""
+    start_gains: str = ""
+    """gains file whose entry for the task starts the search instead of the hand design"""
 
     def __post_init__(self):
         if self.controller not in BASELINES:
@@ -72,6 +82,8 @@ class Args:
             raise ValueError(f"--max-time-s = {self.max_time_s}: must be > 0 s")
         if self.n_steps < 0:
             raise ValueError(f"--n-steps = {self.n_steps}: must be >= 0")
+        if not (math.isfinite(self.ss_weight_s2) and self.ss_weight_s2 >= 0):
+            raise ValueError(f"--ss-weight-s2 = {self.ss_weight_s2}: must be a finite number >= 0 s^2")
 
 
 def training_episodes(n: int, seed: int) -> list[Episode]:
@@ -81,14 +93,20 @@ def training_episodes(n: int, seed: int) -> list[Episode]:
     ]
 
 
-def objective(policy, env_id: str, episodes: list[Episode], n_steps: int, envs: list) -> float:
+def objective(
+    policy, env_id: str, episodes: list[Episode], n_steps: int, envs: list, ss_weight_s2: float = 0.0
+) -> float:
     """Sum of ITAE over the episodes (``envs``: one made per episode, reused), plus
+    ``ss_weight_s2`` times the summed steady-state error of the episodes with steps, plus
     FAULT_PENALTY per faulted or shortened episode."""
     key = "force_n" if task_of(env_id) == "force" else "x_m"
     dt = float(envs[0].unwrapped.control_dt_s)
     total = 0.0
     for tr in rollout(policy, env_id, episodes, n_steps, envs=envs):
         total += itae(tr["ref"] - tr[key], dt)
+        if ss_weight_s2 > 0.0:
+            ss = step_metrics(tr[key], tr["ref"], dt)["steady_state_error"]
+            total += ss_weight_s2 * (0.0 if math.isnan(ss) else ss)
         if tr["fault"] or len(tr["ref"]) < n_steps:
             total += FAULT_PENALTY
     return total
@@ -119,7 +137,7 @@ def tune(controller: str, env_id: str, args: Args) -> dict:
         if evals[0] >= args.max_evals or time.time() - t0 > args.max_time_s:
             raise _Budget
         theta = np.clip(theta, box[:, 0], box[:, 1])
-        val = objective(base.policy(envs[0], to_gains(theta)), env_id, episodes, n_steps, envs)
+        val = objective(base.policy(envs[0], to_gains(theta)), env_id, episodes, n_steps, envs, args.ss_weight_s2)
         evals[0] += 1
         if val < best[0]:
             best[0], best[1] = val, theta.copy()
@@ -128,7 +146,9 @@ def tune(controller: str, env_id: str, args: Args) -> dict:
 
     screen = qmc.scale(qmc.Sobol(len(names), seed=args.seed).random(args.n_screen), box[:, 0], box[:, 1])
     start = dict(getattr(base.load_module(), "START", {}).get(task_of(env_id), {}))
-    x0 = np.log10([getattr(gtype(**start), k) for k in names]) if _has_defaults(gtype) else None
+    if args.start_gains:
+        start = dict(json.loads(open(args.start_gains).read())[env_id]["gains"])
+    x0 = np.log10([getattr(gtype(**start), k) for k in names]) if args.start_gains or _has_defaults(gtype) else None
     try:
         if x0 is not None:  # the dataclass defaults (a hand design) compete with the screen
             f(np.clip(x0, box[:, 0], box[:, 1]))
@@ -148,7 +168,9 @@ def tune(controller: str, env_id: str, args: Args) -> dict:
     return {
         "gains": asdict(to_gains(best[1])),
         "objective_itae_sum": best[0],
-        "objective": "sum of ITAE [unit s^2] over the episodes",
+        "objective": "sum of ITAE [unit s^2] over the episodes"
+        + (f" + {args.ss_weight_s2:g} s^2 x sum of steady-state error [unit]" if args.ss_weight_s2 else ""),
+        **({"started_from": args.start_gains} if args.start_gains else {}),
         "evaluations": evals[0],
         "wall_time_s": round(time.time() - t0, 1),
         "training_set": {

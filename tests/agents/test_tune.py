@@ -72,3 +72,43 @@ def test_tiny_tuning_run_writes_gains_and_provenance(name, tmp_path):
 def test_bad_arguments_name_the_flag():
     with pytest.raises(SystemExit):
         tune.main(["--controller", "nope"])
+
+
+def test_steady_state_term_is_linear_in_its_weight_and_absent_without_steps():
+    import gymnasium as gym
+
+    import pneumatic_gym  # noqa: F401  (registers the envs)
+    from agents.rollout import Episode
+
+    env_id = "ServoPneumatic-v0"
+    steps = [Episode({"randomize": True}, 0, {"reference": {"kind": "multistep"}})]
+    sines = [Episode({"randomize": True}, 0, {"reference": {"kind": "sine"}})]
+    base = get("cascade")
+    vals = {}
+    for name, eps in (("steps", steps), ("sines", sines)):
+        envs = [gym.make(env_id, **e.env_kwargs) for e in eps]
+        policy = base.policy(envs[0], base.gains_type()())
+        vals[name] = [tune.objective(policy, env_id, eps, 2000, envs, w) for w in (0.0, 1.0, 2.0)]
+    s0, s1, s2 = vals["steps"]
+    assert s1 > s0 and s2 - s1 == pytest.approx(s1 - s0, rel=1e-9)  # a held level is never tracked exactly
+    assert vals["sines"][0] == vals["sines"][1] == vals["sines"][2]  # no constant stretch: no term
+
+
+def test_start_gains_replace_the_hand_design_as_first_point(tmp_path):
+    start = {"ServoPneumatic-v0": {"gains": {"kp": 3.0, "ki": 0.5, "kd": 0.02, "derivative_filter_s": 0.004}}}
+    path = tmp_path / "start.json"
+    path.write_text(json.dumps(start))
+    args = ["--controller", "pid", "--env-id", "ServoPneumatic-v0", "--n-episodes", "1", "--n-screen", "1"]
+    tune.main(args + ["--max-evals", "1", "--n-steps", "50", "--start-gains", str(path), "--gains-dir", str(tmp_path)])
+    entry = json.loads((tmp_path / "pid.json").read_text())["ServoPneumatic-v0"]
+    assert entry["started_from"] == str(path)
+    box = get("pid").search_box("position")
+    for field, value in start["ServoPneumatic-v0"]["gains"].items():
+        if field in box:  # the first evaluation is the start point, clipped into the box
+            lo, hi = box[field]
+            assert entry["gains"][field] == pytest.approx(min(max(value, 10**lo), 10**hi))
+
+
+def test_negative_steady_state_weight_is_refused():
+    with pytest.raises(SystemExit):
+        tune.main(["--controller", "pid", "--ss-weight-s2", "-1"])
