@@ -75,6 +75,10 @@ class CascadeGains:
     mass_floor_frac: float = 0.5
     """lower clip of the RLS moving-mass estimate as a fraction of the piston mass M_p [-]
     (0.5 in version 0.1; 1.0 is the physical bound: the moving mass M_p + M_l is never below M_p)"""
+    jump_lead_s: float = 0.05
+    """how early a previewed jump of a held reference enters the target [s] (0..50 ms): the
+    reference stays the target until the preview's first change is this close (resolved on
+    the preview nodes); >= preview_lead_s (the default) is version 0.1's preview, bit for bit"""
 
     def __post_init__(self):
         for f in fields(self):
@@ -96,8 +100,9 @@ class CascadeGains:
             raise ValueError(f"CascadeGains.rls_forgetting = {self.rls_forgetting!r}: valid (0, 1]")
         if not 0 < self.mean_pressure_frac < 1:
             raise ValueError(f"CascadeGains.mean_pressure_frac = {self.mean_pressure_frac!r}: valid (0, 1)")
-        if self.preview_lead_s > 0.05:
-            raise ValueError(f"CascadeGains.preview_lead_s = {self.preview_lead_s!r}: valid [0, 0.05] s")
+        for name in ("preview_lead_s", "jump_lead_s"):
+            if getattr(self, name) > 0.05:
+                raise ValueError(f"CascadeGains.{name} = {getattr(self, name)!r}: valid [0, 0.05] s")
 
     def to_dict(self) -> dict[str, float]:
         return asdict(self)
@@ -130,6 +135,7 @@ class CascadeGains:
                 K.G_FSCALE,
                 K.G_PUSH,
                 K.G_MFLOOR,
+                K.G_JUMP_LEAD,
             ]
         ] = [
             self.omega_rad_s,
@@ -156,6 +162,7 @@ class CascadeGains:
             self.friction_force_scale_n,
             self.approach_push,
             self.mass_floor_frac,
+            self.jump_lead_s,
         ]
         return g
 
@@ -169,6 +176,7 @@ SEARCH = {
         "stiffness_n_per_m": (1.5, 3.5),
         "force_bw_1_per_s": (1.3, 2.8),
         "preview_lead_s": (-3.0, -1.31),
+        "jump_lead_s": (-3.0, -1.31),
         "prefilter_rad_s": (1.0, 2.3),
         "friction_comp": (-2.0, 0.2),
         "mean_pressure_frac": (-0.7, -0.1),
@@ -181,6 +189,7 @@ SEARCH = {
         "force_bw_1_per_s": (1.3, 2.8),
         "prefilter_rad_s": (1.0, 2.5),
         "preview_lead_s": (-3.0, -1.31),
+        "jump_lead_s": (-3.0, -1.31),
         "friction_comp": (-2.0, 0.2),
         "mean_pressure_frac": (-0.7, -0.1),
         "approach_speed_m_per_s": (-2.0, -0.5),

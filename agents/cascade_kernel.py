@@ -63,8 +63,9 @@ M_PREVIEW = 6  # then the preview values in the order of ``offsets``
     S_X0,
     S_MOVED,
     S_TOUCH,
-) = range(20)
-S_P = 20  # then the 3 x 3 RLS covariance, row-major
+    S_RPREV,
+) = range(21)
+S_P = 21  # then the 3 x 3 RLS covariance, row-major
 NS = S_P + 9
 # gains vector g[:]
 (
@@ -92,8 +93,9 @@ NS = S_P + 9
     G_FSCALE,
     G_PUSH,
     G_MFLOOR,
-) = range(24)
-NG = 24
+    G_JUMP_LEAD,
+) = range(25)
+NG = 25
 # nominal plant constants c[:]
 (
     C_A1,
@@ -127,6 +129,7 @@ NC = 26
 INT_BAND_M = 0.01  # position error below which the integral acts [m]
 INT_MAX_N = 5.0  # bound of the integral force [N]: a few times the seal's static friction
 MOVE_M = 1.0e-3  # force task, push approach: displacement that counts as broken away [m] (50x the noise)
+REF_TOL = 1e-9  # relative change of the reference that counts as a change (float32 observations round at ~6e-8)
 TOUCH_N = 0.25  # force task, push approach: contact force that ends the RLS's data [N] (5x the noise)
 
 
@@ -142,6 +145,22 @@ def _preview(meas, offsets, lead_steps):
             return r0 + (r1 - r0) * (lead_steps - k0) / (k1 - k0)
         k0, r0 = k1, r1
     return r0
+
+
+@njit
+def _target(m, s, offsets, lead_steps, jump_lead_steps):
+    """The previewed target: ``_preview``, except that a *held* reference (unchanged since the
+    last step) stays the target while the preview's first change lies beyond jump_lead_steps:
+    a jump ahead then moves the rod only that early (the lead is there for moving references,
+    whose phase lag it makes up). jump_lead_steps >= lead_steps: ``_preview`` itself."""
+    if jump_lead_steps >= lead_steps or m[M_REF] != s[S_RPREV]:
+        return _preview(m, offsets, lead_steps)
+    for j in range(offsets.shape[0]):
+        if abs(m[M_PREVIEW + j] - m[M_REF]) > REF_TOL * (1.0 + abs(m[M_REF])):
+            if float(offsets[j]) <= jump_lead_steps:
+                return _preview(m, offsets, lead_steps)
+            return m[M_REF]
+    return m[M_REF]
 
 
 @njit
@@ -212,7 +231,7 @@ def _force_law(s, m, g, offsets, x, vh, mass, fc, kp, kv, ki, veps, dt, f_max, f
     """Force task: desired pneumatic force F_d [N] of the approach or the contact-force loop."""
     wr = g[G_PREFILTER]
     f_meas = m[M_FORCE]
-    rt = _preview(m, offsets, g[G_LEAD] / dt)
+    rt = _target(m, s, offsets, g[G_LEAD] / dt, g[G_JUMP_LEAD] / dt)
     s[S_RF] += dt * wr * (rt - s[S_RF])  # first-order prefilter of the force reference
     ef = s[S_RF] - f_meas
     if f_meas > 0.5 * rt and rt > 0.0 and s[S_CONTACT] == 0.0:
@@ -283,6 +302,7 @@ def cascade_step(meas, start, st, g, c, offsets, actions):
             s[S_FP1] = fp
             s[S_FP2] = fp
             s[S_FC1] = s[S_FC2] = m[M_FORCE]
+            s[S_RPREV] = m[M_REF]
             s[S_M] = g[G_M0]
             s[S_FC] = c[C_FC]
             for a in range(3):
@@ -306,7 +326,7 @@ def cascade_step(meas, start, st, g, c, offsets, actions):
         mass = min(max(s[S_M], g[G_MFLOOR] * c[C_MP]), c[C_MP] + 5.0)  # the moving mass is M_p + M_l >= M_p
         fc = min(max(s[S_FC], 0.0), 3.0 * c[C_FC])
         if not force_task:
-            rt = _preview(m, offsets, g[G_LEAD] / dt)
+            rt = _target(m, s, offsets, g[G_LEAD] / dt, g[G_JUMP_LEAD] / dt)
             af = wr * wr * (rt - s[S_RF]) - 2.0 * wr * s[S_VF]
             s[S_VF] += af * dt
             s[S_RF] += s[S_VF] * dt
@@ -324,6 +344,7 @@ def cascade_step(meas, start, st, g, c, offsets, actions):
                 s[S_INT] = min(max(s[S_INT] + e * dt, -INT_MAX_N / ki), INT_MAX_N / ki)
         else:
             fd = _force_law(s, m, g, offsets, x, vh, mass, fc, kp, kv, ki, veps, dt, f_max, f_min, push)
+        s[S_RPREV] = m[M_REF]
         fd = min(max(fd, f_min), f_max)
         # force and mean-pressure loop -> pressure rates
         fdot = g[G_KF] * (fd - fp)

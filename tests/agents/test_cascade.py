@@ -105,6 +105,54 @@ def test_preview_interpolates_through_the_nodes():
     )
 
 
+def _meas_nodes(ref_now, nodes):
+    meas = np.zeros(K.M_PREVIEW + 3)
+    meas[K.M_REF], meas[K.M_PREVIEW :] = ref_now, nodes
+    return meas, np.array([10, 20, 50])
+
+
+def _target(ref_now, ref_prev, nodes, lead_steps, jump_lead_steps):
+    st = np.zeros(K.NS)
+    st[K.S_RPREV] = ref_prev
+    meas, offsets = _meas_nodes(ref_now, nodes)
+    return K._target(meas, st, offsets, lead_steps, jump_lead_steps)
+
+
+def test_jump_lead_holds_a_held_reference_until_the_previewed_jump_is_that_close():
+    # a jump between 20 and 50 steps ahead of a held level: held under a 15-step jump lead
+    assert _target(0.0, 0.0, [0.0, 0.0, 1.0], 30.0, 15.0) == 0.0
+    # once it lies within 20 steps (node 20 shows it) it enters as the plain preview does
+    assert _target(0.0, 0.0, [0.0, 1.0, 1.0], 30.0, 25.0) == K._preview(*_meas_nodes(0.0, [0.0, 1.0, 1.0]), 30.0)
+    # a moving reference (changed since the last step) always takes the plain preview: sines keep their lead
+    assert _target(0.1, 0.0, [0.2, 0.3, 0.6], 30.0, 0.0) == pytest.approx(0.4)
+    # a jump lead at or above the preview lead is the plain preview (version 0.1)
+    assert _target(0.0, 0.0, [0.0, 0.0, 1.0], 30.0, 30.0) == pytest.approx(1.0 / 3.0)
+    assert _target(0.0, 0.0, [0.0, 0.0, 0.0], 30.0, 0.0) == 0.0
+
+
+def _step_response(jump_lead_s):
+    """Nominal plant, noiseless: hold -20 mm, jump to +40 mm at 0.6 s; x [m] per 1 ms step."""
+    env = gym.make("ServoPneumatic-v0", randomize=False)
+    pol = CascadePolicy.from_env(env, CascadeGains(**{**START["position"], "jump_lead_s": jump_lead_s}))
+    ref = np.where(np.arange(1200) < 600, -0.02, 0.04)
+    obs, _ = env.reset(seed=0, options={"x0_m": -0.02, "reference": {"values": ref}})
+    xs = []
+    for k in range(700):
+        act, _ = pol.predict(obs, episode_start=np.array([k == 0]))
+        obs, _, _, _, info = env.step(act)
+        xs.append(info["x_m"])
+    return np.array(xs)
+
+
+def test_zero_jump_lead_keeps_the_rod_on_its_level_until_the_jump():
+    held, anticipating = _step_response(0.0), _step_response(0.05)
+    np.testing.assert_array_equal(held[:500], anticipating[:500])  # far from the jump the laws agree
+    # the plain preview (lead 30 ms) leaves the level before the jump, the held one does not
+    assert anticipating[599] - (-0.02) > 2e-3
+    assert abs(held[599] - (-0.02)) < 0.2e-3
+    assert held[690] > 0.02  # and it still makes the move
+
+
 def test_gains_validation_names_the_field():
     with pytest.raises(ValueError, match="omega_rad_s"):
         CascadeGains(omega_rad_s=0.0)
@@ -112,6 +160,8 @@ def test_gains_validation_names_the_field():
         CascadeGains(mean_pressure_frac=1.0)
     with pytest.raises(ValueError, match="preview_lead_s"):
         CascadeGains(preview_lead_s=0.2)
+    with pytest.raises(ValueError, match="jump_lead_s"):
+        CascadeGains(jump_lead_s=0.06)
 
 
 @pytest.mark.parametrize("env_id", ["ServoPneumatic-v0", "ServoPneumaticForce-v0"])
