@@ -26,6 +26,7 @@ from .randomization import (
     max_tube_length_m,
     privileged_scales,
     randomize_params,
+    ranges_from_dict,
     sample_sensor,
 )
 from .references import KINDS, ReferenceConfig, sample_reference
@@ -97,8 +98,10 @@ class TaskSpec:
     nominal_params: ActuatorParams | None = _arg(None, "nominal actuator; None = ActuatorParams.paper()")
 
     def __post_init__(self):
-        if isinstance(self.ranges, Mapping) or self.ranges is None:
-            object.__setattr__(self, "ranges", _from_json(RandomizationRanges, self.ranges))
+        if self.ranges is None:
+            object.__setattr__(self, "ranges", RandomizationRanges())
+        elif isinstance(self.ranges, Mapping):  # the JSON form (train.py --randomization, config.yaml)
+            object.__setattr__(self, "ranges", ranges_from_dict(dict(self.ranges)))
         if isinstance(self.reference, Mapping) or self.reference is None:
             object.__setattr__(self, "reference", _from_json(ReferenceConfig, self.reference))
         if isinstance(self.nominal_params, Mapping):
@@ -269,11 +272,16 @@ def make_spec(**kwargs) -> TaskSpec:
 
 
 def _from_json(cls, value):
-    """A config dataclass from its JSON dict form (lists back to tuples); None -> the defaults."""
+    """A config dataclass from its JSON dict form (lists back to tuples); None -> the defaults;
+    ValueError naming an unknown field."""
     if value is None:
         return cls()
     if not isinstance(value, Mapping):
         return value
+    valid = [f.name for f in fields(cls)]
+    bad = sorted(set(value) - set(valid))
+    if bad:
+        raise ValueError(f"{cls.__name__}: unknown field(s) {bad}; valid: {valid}")
     return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in value.items()})
 
 

@@ -36,3 +36,14 @@ def test_unknown_argument_raises_and_known_ones_reach_the_spec():
     spec = env.unwrapped.spec_task
     assert spec.weights.air == 0.5 and spec.preview_steps == (5, 7)
     env.close()
+
+
+def test_json_forms_of_ranges_and_reference_name_an_unknown_or_bad_field():
+    with pytest.raises(ValueError, match=r"ranges: unknown randomization field\(s\) \['load_mas_kg'\]"):
+        make_spec(ranges={"load_mas_kg": [0.0, 1.0]})
+    with pytest.raises(ValueError, match="load_mass_kg"):
+        make_spec(ranges={"load_mass_kg": 1.0})  # a pair is needed
+    with pytest.raises(ValueError, match=r"ReferenceConfig: unknown field\(s\) \['hold'\]"):
+        make_spec(reference={"hold": [0.2, 0.8]})
+    spec = make_spec(ranges={"load_mass_kg": [0.0, 0.5]}, reference={"hold_s": [0.3, 0.6]})
+    assert spec.ranges.load_mass_kg == (0.0, 0.5) and spec.reference.hold_s == (0.3, 0.6)
