@@ -103,9 +103,9 @@ def _check_obs(model, norm, env_id: str, source: Path) -> None:
         raise ValueError(f"{source}: VecNormalize statistics of shape {tuple(mean.shape)}, {env_id} gives {want}")
 
 
-def load_run(run: Path | str, which: str = "model", nominal=None) -> Loaded:
+def load_run(run: Path | str, which: str = "model") -> Loaded:
     """A run folder (``which``: model or best_model) or a shipped policy folder; a residual
-    policy's baseline is built for the nominal plant ``nominal`` (None: the paper preset)."""
+    policy's baseline is built as training built it (:func:`_with_residual`)."""
     run = Path(run)
     cfg_path = run / "config.yaml"
     if not cfg_path.exists():
@@ -115,22 +115,26 @@ def load_run(run: Path | str, which: str = "model", nominal=None) -> Loaded:
     if not model_path.exists():
         ck = run / "checkpoints" / "last.zip"
         if which == "model" and ck.exists():  # an unfinished run: use its checkpoint
-            return load_checkpoint(ck, env_id=env_id, name=run.name, nominal=nominal)
+            return load_checkpoint(ck, env_id=env_id, name=run.name)
         raise FileNotFoundError(f"{model_path} not found")
     norm_name = "vecnormalize.pkl" if which == "model" else "best_vecnormalize.pkl"
     _, model = _load_model(model_path, algo)
     agent, label = NormalizedModel(model, _load_norm(run / norm_name)), f"{algo.upper()} policy, {_shown(model_path)}"
-    agent, label = _with_residual(agent, label, cfg_path, env_id, nominal)
+    agent, label = _with_residual(agent, label, cfg_path, env_id)
     return Loaded(run.name, env_id, agent, "policy", label, cfg_path)
 
 
-def _with_residual(agent, label: str, cfg_path: Path, env_id: str, nominal=None):
-    """Wrap a residual policy (config hyperparams.residual) with the baseline it was trained on."""
-    res = (yaml.safe_load(cfg_path.read_text()).get("hyperparams") or {}).get("residual")
+def _with_residual(agent, label: str, cfg_path: Path, env_id: str):
+    """Wrap a residual policy (config hyperparams.residual) with the baseline it was trained on:
+    its frozen gains, built for the nominal plant of the run's own env_kwargs (the one the
+    policy learned its corrections on, whatever plant it is evaluated on)."""
+    hp = yaml.safe_load(cfg_path.read_text()).get("hyperparams") or {}
+    res = hp.get("residual")
     if not res:
         return agent, label
     from .residual import wrap_residual
 
+    nominal = (hp.get("env_kwargs") or {}).get("nominal_params")
     return wrap_residual(agent, res, env_id, nominal), f"{label} (residual on {res['base']})"
 
 
@@ -139,7 +143,6 @@ def load_checkpoint(
     env_id: str | None = None,
     name: str | None = None,
     vecnormalize: Path | str | None = None,
-    nominal=None,
 ) -> Loaded:
     """A checkpoint zip of a run (its normalizer: ``<stem>_vecnormalize.pkl`` beside it, or
     the run's), or an SB3 zip trained outside train.py: then ``env_id`` is required and
@@ -168,7 +171,7 @@ def load_checkpoint(
     label = f"{algo.upper()} policy, {_shown(path)}" + (f" + {_shown(Path(vecnormalize))}" if vecnormalize else "")
     agent = NormalizedModel(model, norm)
     if cfg_path.exists():
-        agent, label = _with_residual(agent, label, cfg_path, env_id, nominal)
+        agent, label = _with_residual(agent, label, cfg_path, env_id)
     return Loaded(
         name or f"{run.name}:{path.stem}", env_id, agent, "policy", label, cfg_path if cfg_path.exists() else None
     )
@@ -206,8 +209,8 @@ def load_agent(
 ) -> Loaded:
     """A baseline name (needs ``env_id``; gains from ``gains_dir``, default agents/gains), a
     run/policy folder, or a .zip (a run's checkpoint, or an outside model with ``env_id``);
-    baselines (and a residual policy's baseline) are built for the nominal plant ``nominal``
-    (ActuatorParams or its dict; None: the paper preset)."""
+    baselines are built for the nominal plant ``nominal`` (ActuatorParams or its dict; None:
+    the paper preset); a residual policy's baseline for the plant it was trained around."""
     from agents.baselines import BASELINES
 
     if spec in BASELINES:
@@ -216,9 +219,9 @@ def load_agent(
         return load_baseline(spec, env_id, gains_dir, nominal)
     p = Path(spec)
     if p.is_dir():
-        return load_run(p, nominal=nominal)
+        return load_run(p)
     if p.suffix == ".zip":
-        return load_checkpoint(p, env_id, vecnormalize=vecnormalize, nominal=nominal)
+        return load_checkpoint(p, env_id, vecnormalize=vecnormalize)
     raise ValueError(
         f"agent {spec!r}: expected a baseline ({', '.join(BASELINES)}), a run folder (with config.yaml) or a model .zip"
     )

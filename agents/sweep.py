@@ -142,7 +142,7 @@ def suite_scores(run: Path, n_steps: int | None = None) -> dict:
     cfg = yaml.safe_load((Path(run) / "config.yaml").read_text()) or {}
     nominal = nominal_of((cfg.get("hyperparams") or {}).get("env_kwargs"))
     nominal = None if nominal == ActuatorParams.paper() else nominal
-    loaded = load_run(run, nominal=nominal)
+    loaded = load_run(run)
     env = gym.make(loaded.env_id, randomize=False)
     dt_s, n_steps = float(env.unwrapped.control_dt_s), n_steps or MAX_EPISODE_STEPS  # type: ignore[attr-defined]
     env.close()

@@ -39,9 +39,9 @@ def test_the_suite_and_the_baselines_are_built_around_the_given_nominal():
     c_paper = load_baseline("cascade", ENV_ID).agent.c
     c_fit = load_baseline("cascade", ENV_ID, nominal=nom).agent.c
     assert (c_paper != c_fit).any()
-    # and so does the cascade under a shipped residual policy
+    # the cascade under a shipped residual policy stays the one it was trained on (paper preset)
     res = load_agent(str(POLICY_DIR / "ppo_residual_position"), nominal=nom).agent
-    assert (res.base.c == c_fit).all()
+    assert (res.base.c == c_paper).all()
 
 
 def test_evaluate_on_an_identified_plant_says_which_and_warns_for_gains_tuned_elsewhere(tmp_path, capsys):
