@@ -127,14 +127,10 @@ def main(argv=None) -> int:
         return 0
     if not a.logs or a.out is None:
         ap.error("give LOG files and --out DIR (or --design / --synth)")
-    try:
-        check_settings(a.randomization_k, a.randomization_floor)
+    try:  # before the fit, which takes minutes
+        check_settings(a.randomization_k, a.randomization_floor, ("--randomization-k", "--randomization-floor"))
     except ValueError as exc:
-        ap.error(
-            str(exc)
-            .replace("randomization k", "--randomization-k")
-            .replace("randomization floor", "--randomization-floor")
-        )
+        ap.error(str(exc))
     try:
         logs = [read_log(p, base, a.max_current_a) for p in a.logs]
         holdout = [read_log(p, base, a.max_current_a) for p in a.holdout]

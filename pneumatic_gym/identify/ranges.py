@@ -55,13 +55,13 @@ class RangeRow:
     bound: str  # what set the width: "k sigma", "floor", "default range", "search box", or ""
 
 
-def check_settings(k: float, floor: float) -> None:
-    """ValueError naming the setting and its valid range."""
+def check_settings(k: float, floor: float, names: tuple[str, str] = ("randomization k", "randomization floor")) -> None:
+    """ValueError naming the setting (``names``: how the caller spells k and floor) and its valid range."""
     if isinstance(k, bool) or not isinstance(k, (int, float)) or not (K_RANGE[0] < k <= K_RANGE[1]):
-        raise ValueError(f"randomization k = {k!r} sigmas: valid ({K_RANGE[0]:g}, {K_RANGE[1]:g}]")
+        raise ValueError(f"{names[0]} = {k!r} sigmas: valid ({K_RANGE[0]:g}, {K_RANGE[1]:g}]")
     if isinstance(floor, bool) or not isinstance(floor, (int, float)) or not (FLOOR_RANGE[0] <= floor < FLOOR_RANGE[1]):
         raise ValueError(
-            f"randomization floor = {floor!r} (relative half-width): valid [{FLOOR_RANGE[0]:g}, {FLOOR_RANGE[1]:g})"
+            f"{names[1]} = {floor!r} (relative half-width): valid [{FLOOR_RANGE[0]:g}, {FLOOR_RANGE[1]:g})"
         )
 
 

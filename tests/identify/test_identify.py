@@ -377,3 +377,13 @@ def test_cli_synth_identify_then_train_uses_the_fitted_nominal(tmp_path):
     cfg, _, _ = train.resolve(train.Args(config_dir=str(cfg_dir), runs_dir=str(tmp_path / "runs"), name="s"))
     assert cfg["hyperparams"]["env_kwargs"]["nominal_params"] == fitted.to_dict()
     assert cfg["hyperparams"]["env_kwargs"]["ranges"] == ranges_to_dict(ranges)
+
+
+@pytest.mark.parametrize(("flag", "value"), [("--randomization-k", "0"), ("--randomization-floor", "1.5")])
+def test_cli_names_a_bad_randomization_setting_before_fitting(tmp_path, capsys, flag, value):
+    log = tmp_path / "rig.csv"
+    assert identify_main(["--synth", str(log), "--duration-s", "0.2", "--seed", "1"]) == 0
+    with pytest.raises(SystemExit):
+        identify_main([str(log), "--out", str(tmp_path / "out"), flag, value])
+    assert f"{flag} = {value}" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()  # refused before the fit wrote anything
