@@ -220,14 +220,13 @@ def _discharge_coefficients(p) -> tuple[float, float]:
     nozzle form; the ISO subsonic branch differs from it by b, docs/model.md#valve-options)."""
     if p.valve_flow_model != 1.0:
         return p.inlet_discharge_coeff, p.exhaust_discharge_coeff
+    from pneumatic_gym.params import ISO_CONDUCTANCE_OF
     from pneumatic_gym.physics.orifice import orifice_from_iso6358
 
     full = p.port_count * math.pi * p.port_radius_m**2
     g, r = p.heat_capacity_ratio, p.gas_constant_j_per_kg_k
-    return tuple(
-        min(orifice_from_iso6358(cond, g, r) / full, 1.0)
-        for cond in (p.inlet_sonic_conductance_m3_per_s_pa, p.exhaust_sonic_conductance_m3_per_s_pa)
-    )
+    cin, cout = (getattr(p, ISO_CONDUCTANCE_OF[cd]) for cd in ("inlet_discharge_coeff", "exhaust_discharge_coeff"))
+    return min(orifice_from_iso6358(cin, g, r) / full, 1.0), min(orifice_from_iso6358(cout, g, r) / full, 1.0)
 
 
 def plant_constants(params, control_dt_s: float, max_current_a: float, force_task: bool) -> np.ndarray:

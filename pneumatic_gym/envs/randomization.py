@@ -20,7 +20,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from ..atomic import atomic_write_text
-from ..params import PARAMETER_TABLE, ActuatorParams
+from ..params import ISO_CONDUCTANCE_OF, PARAMETER_TABLE, ActuatorParams
 
 SENSOR_MODEL_FIELDS = ("position_resolution_m", "pressure_lag_s")
 """Sensor-model ranges drawn after the latency, each only when its range is non-degenerate."""
@@ -175,10 +175,7 @@ def randomize_params(
     for name in ("inlet_discharge_coeff", "exhaust_discharge_coeff"):
         ch[name] = min(ch[name], 1.0)
     if nominal.valve_flow_model == 1.0:  # ISO 6358 valves: the c_d factors scale the conductances C
-        for cd, c in (
-            ("inlet_discharge_coeff", "inlet_sonic_conductance_m3_per_s_pa"),
-            ("exhaust_discharge_coeff", "exhaust_sonic_conductance_m3_per_s_pa"),
-        ):
+        for cd, c in ISO_CONDUCTANCE_OF.items():
             ch[c] = min(getattr(nominal, c) * factors[cd], PARAMETER_TABLE[c].hi)
     return nominal.replace(**ch)
 

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import differential_evolution, least_squares
 
-from ..params import PARAMETER_TABLE, ActuatorParams
+from ..params import ISO_CONDUCTANCE_OF, PARAMETER_TABLE, ActuatorParams
 from .logs import Log
 from .sim import replay_log
 
@@ -98,17 +98,11 @@ def default_fit(base: ActuatorParams) -> tuple[str, ...]:
     act on nothing)."""
     if base.valve_flow_model != 1.0:
         return DEFAULT_FIT
-    iso = (
-        "inlet_sonic_conductance_m3_per_s_pa",
-        "inlet_critical_pressure_ratio",
-        "exhaust_sonic_conductance_m3_per_s_pa",
-        "exhaust_critical_pressure_ratio",
-    )
     out: list[str] = []
     for n in DEFAULT_FIT:
-        if n == "inlet_discharge_coeff":
-            out.extend(iso)
-        elif n != "exhaust_discharge_coeff":
+        if n in ISO_CONDUCTANCE_OF:  # C and b of the same path
+            out.extend((ISO_CONDUCTANCE_OF[n], n.replace("discharge_coeff", "critical_pressure_ratio")))
+        else:
             out.append(n)
     return tuple(out)
 

@@ -5,7 +5,8 @@ RandomizationRanges`). With the fitted set as the nominal, the range of a fitted
 env randomizes comes from the fit's 1-sigma ``s`` of the fitted value ``v``:
 
 * scale fields (friction, leaks, discharge coefficients, dead volumes, tube length):
-  ``*U(1 - h, 1 + h)``, ``h = max(k s / v, floor)``;
+  ``*U(1 - h, 1 + h)``, ``h = max(k s / v, floor)``; with ISO 6358 valves a fitted sonic
+  conductance C sets the range of its path's c_d factor, which the env applies to C;
 * the load mass (drawn as a value, ``=U(a, b)``): ``v - h .. v + h``, ``h = max(k s, floor v)``;
 * offset fields (supply pressure, inclination; measured, not fitted by default):
   ``+U(-h, h)``, ``h = max(k s, the default range's half-width)``;
@@ -29,7 +30,7 @@ from dataclasses import asdict, dataclass, replace
 from ..envs.randomization import OFFSET, RANDOMIZED_FIELDS, SCALE, SET, RandomizationRanges
 from ..envs.randomization import load_ranges as load
 from ..envs.randomization import save_ranges as save
-from ..params import ActuatorParams
+from ..params import ISO_CONDUCTANCE_OF, ActuatorParams
 from .fit import FieldResult
 
 K_SIGMA = 2.0
@@ -102,10 +103,18 @@ def ranges_from_fit(
     check_settings(k, floor)
     defaults = RandomizationRanges() if defaults is None else defaults
     rows, changes = [], {}
+    cd_of = {c: cd for cd, c in ISO_CONDUCTANCE_OF.items()}
+    iso = params is None or params.valve_flow_model == 1.0
     for f in fitted:
         if params is not None:
             f = replace(f, value=float(getattr(params, f.name)))
-        if f.name in SCALE or f.name in SET or f.name in OFFSET:
+        if iso and f.name in cd_of:  # the env scales an ISO valve's C by the c_d factor
+            cd = cd_of[f.name]
+            row = _row(replace(f, name=cd), k, floor, getattr(defaults, cd))
+            assert row.range is not None
+            changes[cd] = row.range
+            row = replace(row, name=f.name, bound=f"{row.bound}; as the range of {cd}, which scales C")
+        elif f.name in SCALE or f.name in SET or f.name in OFFSET:
             row = _row(f, k, floor, getattr(defaults, f.name))
             assert row.range is not None
             changes[f.name] = row.range

@@ -113,3 +113,22 @@ def test_ranges_scale_the_saved_value_where_the_fit_projected_it():
     ranges, rows = R.ranges_from_fit([raw], params=saved)
     lo, hi = search_box("static_friction_n", saved)
     assert rows[0].value == fc and ranges.static_friction_n == pytest.approx((lo / fc, hi / fc))
+
+
+def test_a_fitted_iso_conductance_sets_the_c_d_factor_that_the_env_applies_to_it():
+    iso = pg.ActuatorParams.paper().replace(valve_flow_model=1.0)
+    c = "inlet_sonic_conductance_m3_per_s_pa"
+    fitted = _field(c, iso.inlet_sonic_conductance_m3_per_s_pa, 0.25, iso)  # 2 sigma = 50 %
+    ranges, rows = R.ranges_from_fit([fitted], params=iso)
+    assert ranges.inlet_discharge_coeff == pytest.approx((0.5, 1.5))
+    assert ranges.exhaust_discharge_coeff == RandomizationRanges().exhaust_discharge_coeff  # not fitted
+    assert rows[0].name == c and rows[0].rule == "scale" and "inlet_discharge_coeff" in rows[0].bound
+    # the env draws C inside the fitted +-50 % (the default c_d range would give +-20 %)
+    env = gym.make("ServoPneumatic-v0", nominal_params=iso, ranges=asdict(ranges))
+    draws = []
+    for seed in range(40):
+        env.reset(seed=seed)
+        draws.append(env.unwrapped.params.inlet_sonic_conductance_m3_per_s_pa)
+    env.close()
+    rel = np.array(draws) / iso.inlet_sonic_conductance_m3_per_s_pa
+    assert rel.min() >= 0.5 - 1e-12 and rel.max() <= 1.5 + 1e-12 and rel.max() - rel.min() > 0.5
