@@ -290,7 +290,6 @@ def main(argv=None) -> dict:
     if argv and not argv[0].startswith("-"):  # `evaluate.py runs/x` == `--agents runs/x`
         argv = ["--agents", argv[0]] + argv[1:]
     args = cli.parse(Args, argv, description=__doc__)
-    import gymnasium as gym
 
     from agents.benchmark import run_benchmark, summarize
     from agents.loading import load_baseline
@@ -298,7 +297,7 @@ def main(argv=None) -> dict:
     from agents.report import markdown, write_outputs
     from agents.suite import build_suite
     from pneumatic_gym import ActuatorParams
-    from pneumatic_gym.envs import MAX_EPISODE_STEPS, task_of
+    from pneumatic_gym.envs import MAX_EPISODE_STEPS, control_dt_s, task_of
 
     notes: list[str] = []
     nominal, source = ActuatorParams.paper(), "paper"
@@ -330,10 +329,8 @@ def main(argv=None) -> dict:
 
     if args.grid:
         return _robustness(args, env_id, agents, baseline_names, notes)
-    env = gym.make(env_id, randomize=False)
-    dt_s = float(env.unwrapped.control_dt_s)  # type: ignore[attr-defined]
+    dt_s = control_dt_s(env_id)
     n_steps = args.n_steps or MAX_EPISODE_STEPS
-    env.close()
     task = task_of(env_id)
     scenarios = build_suite(env_id, args.n_per_kind, args.n_random_plants, suite_nominal)
     result = run_benchmark(

@@ -181,13 +181,10 @@ def run_map(
 ) -> dict:
     """Every agent (``{"name", "spec", "env_id", "gains_dir", "vecnormalize"}``) on every cell;
     ``preload``: ``{spec: agent}`` already loaded here (the in-process engine reuses them)."""
-    import gymnasium as gym
 
-    from pneumatic_gym.envs import MAX_EPISODE_STEPS
+    from pneumatic_gym.envs import MAX_EPISODE_STEPS, control_dt_s
 
-    env = gym.make(env_id, randomize=False)
-    dt_s, n_steps = float(env.unwrapped.control_dt_s), n_steps or MAX_EPISODE_STEPS  # type: ignore[attr-defined]
-    env.close()
+    dt_s, n_steps = control_dt_s(env_id), n_steps or MAX_EPISODE_STEPS
     nominal = nominal_params(env_id)
     for a in agents:
         if preload and a["spec"] in preload:

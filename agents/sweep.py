@@ -129,7 +129,6 @@ def suite_scores(run: Path, n_steps: int | None = None) -> dict:
     ``n_steps`` control steps each; None: the registered episode length), on the suite built
     around the nominal plant the run was trained on (``--nominal-params``; default the paper
     preset), as ``evaluate.py --nominal-params`` builds it."""
-    import gymnasium as gym
 
     from agents.benchmark import TABLE_COLS, means, score
     from agents.loading import load_run
@@ -137,15 +136,13 @@ def suite_scores(run: Path, n_steps: int | None = None) -> dict:
     from agents.rollout import rollout
     from agents.suite import build_suite
     from pneumatic_gym import ActuatorParams
-    from pneumatic_gym.envs import MAX_EPISODE_STEPS, task_of
+    from pneumatic_gym.envs import MAX_EPISODE_STEPS, control_dt_s, task_of
 
     cfg = yaml.safe_load((Path(run) / "config.yaml").read_text()) or {}
     nominal = nominal_of((cfg.get("hyperparams") or {}).get("env_kwargs"))
     nominal = None if nominal == ActuatorParams.paper() else nominal
     loaded = load_run(run)
-    env = gym.make(loaded.env_id, randomize=False)
-    dt_s, n_steps = float(env.unwrapped.control_dt_s), n_steps or MAX_EPISODE_STEPS  # type: ignore[attr-defined]
-    env.close()
+    dt_s, n_steps = control_dt_s(loaded.env_id), n_steps or MAX_EPISODE_STEPS
     scenarios = build_suite(loaded.env_id, nominal=nominal)
     traces = rollout(loaded.agent, loaded.env_id, [s.episode for s in scenarios], n_steps)
     rows = score(traces, scenarios, task_of(loaded.env_id), dt_s)

@@ -61,13 +61,12 @@ def table(rows: dict[str, list[tuple[float, float]]], unit: str, scale: float) -
 
 
 def main(argv=None) -> int:
-    import gymnasium as gym
 
     import pneumatic_gym  # noqa: F401  (registers the envs)
     from agents.loading import load_agent
     from agents.rollout import rollout
     from agents.suite import build_suite
-    from pneumatic_gym.envs import MAX_EPISODE_STEPS, task_of
+    from pneumatic_gym.envs import MAX_EPISODE_STEPS, control_dt_s, task_of
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--env-id", default="ServoPneumatic-v0")
@@ -77,9 +76,7 @@ def main(argv=None) -> int:
     force = task_of(args.env_id) == "force"
     key, unit, scale = ("force_n", "N", 1.0) if force else ("x_m", "mm", 1e3)
     scenarios = build_suite(args.env_id)
-    env = gym.make(args.env_id)
-    dt_s, n_steps = float(env.unwrapped.control_dt_s), MAX_EPISODE_STEPS  # type: ignore[attr-defined]
-    env.close()
+    dt_s, n_steps = control_dt_s(args.env_id), MAX_EPISODE_STEPS
     rows, figures = {}, []
     cut = int(round(args.before_jump_ms * 1e-3 / dt_s))
     for spec in args.agents.split(","):

@@ -31,6 +31,14 @@ def env_id_of(task: str) -> str:
     raise ValueError(f"task {task!r}: valid {sorted(set(ENV_IDS.values()))}")
 
 
+def control_dt_s(env_id: str) -> float:
+    """Control interval [s] of a registered id as registered (what the suite and tuner run at),
+    without building an env."""
+    from .task import make_spec
+
+    return float(make_spec(task=task_of(env_id)).control_dt_s)
+
+
 def register_envs() -> None:
     """Register both ids (idempotent)."""
     for env_id, task in ENV_IDS.items():
@@ -66,6 +74,7 @@ __all__ = [
     "ENV_IDS",
     "task_of",
     "env_id_of",
+    "control_dt_s",
     "MAX_EPISODE_STEPS",
     "ServoPneumaticEnv",
     "ServoPneumaticVectorEnv",

@@ -47,3 +47,14 @@ def test_json_forms_of_ranges_and_reference_name_an_unknown_or_bad_field():
         make_spec(reference={"hold": [0.2, 0.8]})
     spec = make_spec(ranges={"load_mass_kg": [0.0, 0.5]}, reference={"hold_s": [0.3, 0.6]})
     assert spec.ranges.load_mass_kg == (0.0, 0.5) and spec.reference.hold_s == (0.3, 0.6)
+
+
+@pytest.mark.parametrize("env_id", ["ServoPneumatic-v0", "ServoPneumaticForce-v0"])
+def test_control_dt_of_a_registered_id_is_the_envs_own(env_id):
+    from pneumatic_gym.envs import control_dt_s
+
+    env = gym.make(env_id)
+    assert control_dt_s(env_id) == env.unwrapped.control_dt_s == 1e-3
+    env.close()
+    with pytest.raises(ValueError, match="valid"):
+        control_dt_s("ServoPneumatic-v9")
