@@ -63,7 +63,7 @@ class Args:
     workers: int | None = None
     """CPUs of the local Ray instance (default: all cores)"""
     nominal_params: str | None = None
-    """ActuatorParams JSON (e.g. DIR/params.json of python -m pneumatic_gym.identify) as the suite's nominal plant: every plant of the suite is built around it and the baselines (a residual's too) take it as their model; warns for gains and policies tuned on another nominal (default: the paper preset)"""
+    """ActuatorParams JSON (e.g. DIR/params.json of python -m pneumatic_gym.identify) as the suite's nominal plant: every plant of the suite is built around it and the baselines take it as their model (a residual policy's baseline keeps the nominal it was trained around); warns for gains and policies tuned on another nominal (default: the paper preset)"""
 
     def __post_init__(self):
         from pneumatic_gym.envs import ENV_IDS
@@ -178,35 +178,32 @@ def _split_specs(args: Args) -> tuple[list[str], list[str]]:
     return [s for s in specs if s in BASELINES], [s for s in specs if s not in BASELINES]
 
 
-def _load_policies(args: Args, specs: list[str], notes: list[str], nominal=None) -> list:
+def _load_policies(args: Args, specs: list[str], notes: list[str]) -> list:
     from agents.loading import load_agent
 
     zips = [s for s in specs if Path(s).suffix == ".zip"]
     if args.vecnormalize is not None and len(zips) != 1:
         raise ValueError(f"--vecnormalize is the normalizer of one .zip in --agents; got {len(zips)} .zip files")
-    loaded = [
-        load_agent(s, args.env_id, vecnormalize=args.vecnormalize if s in zips else None, nominal=nominal)
-        for s in specs
-    ]
+    loaded = [load_agent(s, args.env_id, vecnormalize=args.vecnormalize if s in zips else None) for s in specs]
     for p in loaded:
         if p.config is None and getattr(p.agent, "norm", None) is None:
             notes.append(f"{p.name}: no VecNormalize statistics (--vecnormalize): it sees raw observations")
     return loaded
 
 
-def _select(args: Args, notes: list[str], nominal=None) -> tuple[str, list[str], list]:
-    """(env id, baseline names with the PID first, loaded policies) from the arguments;
-    ``nominal``: the plant a residual policy's baseline is built for (None: the paper preset)."""
+def _select(args: Args, notes: list[str]) -> tuple[str, list[str], list]:
+    """(env id, baseline names with the PID first, loaded policies) from the arguments (a
+    residual policy's baseline is built for the nominal its run was trained around)."""
     from agents.baselines import available
     from agents.loading import load_agent, shipped_policies
 
     baselines, specs = _split_specs(args)
     if args.agents:
-        policies = _load_policies(args, specs, notes, nominal)
+        policies = _load_policies(args, specs, notes)
     else:  # the shipped policies of the requested task and every tuned baseline
         env_id = args.env_id or DEFAULT_ENV_ID
         shipped = shipped_policies()
-        policies = [p for p in (load_agent(str(s), nominal=nominal) for s in shipped) if p.env_id == env_id]
+        policies = [p for p in (load_agent(str(s)) for s in shipped) if p.env_id == env_id]
         if not policies:
             where = "" if not shipped else f" for {env_id}"
             notes.append(f"no policy{where} is shipped in agents/policies/: benchmarking the baselines alone")
@@ -311,7 +308,7 @@ def main(argv=None) -> dict:
             raise SystemExit(f"evaluate.py: error: --nominal-params {source!r}: {exc}") from None
     suite_nominal = None if args.nominal_params is None else nominal  # None: exactly the default suite and agents
     try:
-        env_id, baseline_names, policies = _select(args, notes, suite_nominal)
+        env_id, baseline_names, policies = _select(args, notes)
         baselines = [load_baseline(b, env_id, args.gains_dir, suite_nominal) for b in baseline_names]
         stale = stale_notes(env_id, args.gains_dir, baseline_names, policies)
         stale += plant_notes(env_id, args.gains_dir, baseline_names, policies, nominal, source)
