@@ -225,8 +225,8 @@ def _discharge_coefficients(p) -> tuple[float, float]:
 
     full = p.port_count * math.pi * p.port_radius_m**2
     g, r = p.heat_capacity_ratio, p.gas_constant_j_per_kg_k
-    cin, cout = (getattr(p, ISO_CONDUCTANCE_OF[cd]) for cd in ("inlet_discharge_coeff", "exhaust_discharge_coeff"))
-    return min(orifice_from_iso6358(cin, g, r) / full, 1.0), min(orifice_from_iso6358(cout, g, r) / full, 1.0)
+    cd_in, cd_ex = (min(orifice_from_iso6358(getattr(p, c), g, r) / full, 1.0) for c in ISO_CONDUCTANCE_OF.values())
+    return cd_in, cd_ex
 
 
 def plant_constants(params, control_dt_s: float, max_current_a: float, force_task: bool) -> np.ndarray:

@@ -27,6 +27,7 @@ import shlex
 import sys
 import time
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -84,6 +85,9 @@ class Args:
             raise ValueError(f"--n-steps = {self.n_steps}: must be >= 0")
         if not (math.isfinite(self.ss_weight_s2) and self.ss_weight_s2 >= 0):
             raise ValueError(f"--ss-weight-s2 = {self.ss_weight_s2}: must be a finite number >= 0 s^2")
+        if self.start_gains:  # before minutes of tuning
+            for env_id in list(ENV_IDS) if self.env_id == "all" else [self.env_id]:
+                _start_gains(self.start_gains, env_id)
 
 
 def training_episodes(n: int, seed: int) -> list[Episode]:
@@ -147,7 +151,7 @@ def tune(controller: str, env_id: str, args: Args) -> dict:
     screen = qmc.scale(qmc.Sobol(len(names), seed=args.seed).random(args.n_screen), box[:, 0], box[:, 1])
     start = dict(getattr(base.load_module(), "START", {}).get(task_of(env_id), {}))
     if args.start_gains:
-        start = dict(json.loads(open(args.start_gains).read())[env_id]["gains"])
+        start = _start_gains(args.start_gains, env_id)
     x0 = np.log10([getattr(gtype(**start), k) for k in names]) if args.start_gains or _has_defaults(gtype) else None
     try:
         if x0 is not None:  # the dataclass defaults (a hand design) compete with the screen
@@ -185,6 +189,16 @@ def tune(controller: str, env_id: str, args: Args) -> dict:
             "method": "Sobol + Nelder-Mead",
         },
     }
+
+
+def _start_gains(path: str, env_id: str) -> dict:
+    """The gains of ``env_id`` in a gains file; ValueError naming --start-gains otherwise."""
+    try:
+        return dict(json.loads(Path(path).read_text())[env_id]["gains"])
+    except FileNotFoundError:
+        raise ValueError(f"--start-gains {path}: no such file") from None
+    except (json.JSONDecodeError, KeyError, TypeError) as exc:
+        raise ValueError(f"--start-gains {path}: no gains entry for {env_id} ({exc!r})") from None
 
 
 def _has_defaults(gtype) -> bool:

@@ -1,6 +1,6 @@
 """How close the controllers are to what the actuator can do: a reach bound on suite v1.
 
-    python -m experiments.reach_bound [--summary results/benchmark/summary.json]
+    python -m experiments.reach_bound [--scenarios results/benchmark/scenarios.csv] [--agents cascade,pid]
 
 No controller moves the rod faster than full drive (both valves fully open, a1 = +-1,
 a2 = -+1): from rest, the position reachable by time t lies between the full-drive runs in
@@ -19,9 +19,9 @@ favour:
 
 At t = 0 the rod starts at rest at ambient pressures (the env's start state), so the jump
 of sine and chirp programs to their first value is bounded from the true start state.
-Prints the bound's RMSE and ITAE per plant group and reference kind beside the cascade's
-(from a ``summary.json`` of ``evaluate.py``), and the share of the cascade's figure that the
-0.8x target leaves above the bound.
+Prints the bound's mean RMSE and ITAE per plant group and reference kind beside those of the
+agents named (from the ``scenarios.csv`` of ``python evaluate.py``), and the bound's ratio to
+the first of them.
 """
 
 from __future__ import annotations
@@ -129,7 +129,8 @@ def report(rows: list[dict], agents: dict[str, dict[str, dict[str, float]]]) -> 
         groups.setdefault("plant " + ("random" if r["plant"].startswith("rand") else r["plant"]), []).append(r)
     for r in rows:
         groups.setdefault("kind " + r["kind"], []).append(r)
-    head = "| scenarios | reach bound | " + " | ".join(f"`{a}`" for a in agents) + " | bound / first agent |"
+    head = "| scenarios (RMSE mm / ITAE mm s²) | reach bound | " + " | ".join(f"`{a}`" for a in agents)
+    head += f" | bound / `{next(iter(agents))}` |"
     lines = [head, "|---" * (3 + len(agents)) + "|"]
     for g, rs in groups.items():
         b = [1e3 * np.mean([r[m] for r in rs]) for m in ("rmse", "itae")]

@@ -275,6 +275,7 @@ class ActuatorParams:
 
 
 PARAMETER_TABLE: dict[str, _Spec] = {f.name: f.metadata["spec"] for f in fields(ActuatorParams)}
+"""``{field: spec}`` with unit, valid range and meaning of every parameter."""
 
 ISO_CONDUCTANCE_OF: dict[str, str] = {
     "inlet_discharge_coeff": "inlet_sonic_conductance_m3_per_s_pa",
@@ -283,7 +284,6 @@ ISO_CONDUCTANCE_OF: dict[str, str] = {
 """With ISO 6358 valves (``valve_flow_model = 1``) the sonic conductance C of a path takes the
 place of its discharge coefficient: the env's c_d factor scales C, a fit fits C, and the
 cascade's inversion maps C back to a c_d of the same choked flow."""
-"""``{field: spec}`` with unit, valid range and meaning of every parameter."""
 
 assert len(PARAMETER_TABLE) == L.NP, "layout.NP out of step with ActuatorParams"
 

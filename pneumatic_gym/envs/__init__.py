@@ -34,9 +34,12 @@ def env_id_of(task: str) -> str:
 def control_dt_s(env_id: str) -> float:
     """Control interval [s] of a registered id as registered (what the suite and tuner run at),
     without building an env."""
-    from .task import make_spec
+    from .task import TaskSpec
 
-    return float(make_spec(task=task_of(env_id)).control_dt_s)
+    task_of(env_id)  # ValueError for an unknown id
+    default = TaskSpec.__dataclass_fields__["control_dt_s"].default  # the registration passes only the task
+    assert isinstance(default, float)
+    return default
 
 
 def register_envs() -> None:

@@ -112,3 +112,12 @@ def test_start_gains_replace_the_hand_design_as_first_point(tmp_path):
 def test_negative_steady_state_weight_is_refused():
     with pytest.raises(SystemExit):
         tune.main(["--controller", "pid", "--ss-weight-s2", "-1"])
+
+
+def test_start_gains_that_are_missing_or_lack_the_task_are_refused_before_tuning(tmp_path, capsys):
+    other = tmp_path / "force_only.json"
+    other.write_text(json.dumps({"ServoPneumaticForce-v0": {"gains": {}}}))
+    for path, needle in ((tmp_path / "nope.json", "no such file"), (other, "no gains entry for ServoPneumatic-v0")):
+        with pytest.raises(SystemExit):
+            tune.main(["--controller", "pid", "--env-id", "ServoPneumatic-v0", "--start-gains", str(path)])
+        assert needle in capsys.readouterr().err
