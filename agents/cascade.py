@@ -79,6 +79,10 @@ class CascadeGains:
     """how early a previewed jump of a held reference enters the target [s] (0..50 ms): the
     reference stays the target until the preview's first change is this close (resolved on
     the preview nodes); >= preview_lead_s (the default) is version 0.1's preview, bit for bit"""
+    stiffness_damping: float = 0.0
+    """position task: share d of the stiffness k_x that the damping also covers [-]: k_v =
+    2 zeta sqrt(w^2 + d k_x / M^) (0, the default, is version 0.1's 2 zeta w; 1 damps the whole
+    stiffness M^ w^2 + k_x, which on a light rod is mostly k_x)"""
 
     def __post_init__(self):
         for f in fields(self):
@@ -136,6 +140,7 @@ class CascadeGains:
                 K.G_PUSH,
                 K.G_MFLOOR,
                 K.G_JUMP_LEAD,
+                K.G_KXD,
             ]
         ] = [
             self.omega_rad_s,
@@ -163,6 +168,7 @@ class CascadeGains:
             self.approach_push,
             self.mass_floor_frac,
             self.jump_lead_s,
+            self.stiffness_damping,
         ]
         return g
 
@@ -182,6 +188,7 @@ SEARCH = {
         "mean_pressure_frac": (-0.7, -0.1),
         "spool_lead_s": (-4.0, -2.3),
         "mass_init_kg": (-1.3, 0.0),
+        "stiffness_damping": (-2.0, 0.0),
     },
     "force": {
         "force_kp": (-1.5, 1.0),

@@ -94,8 +94,9 @@ NS = S_P + 9
     G_PUSH,
     G_MFLOOR,
     G_JUMP_LEAD,
-) = range(25)
-NG = 25
+    G_KXD,
+) = range(26)
+NG = 26
 # nominal plant constants c[:]
 (
     C_A1,
@@ -331,7 +332,10 @@ def cascade_step(meas, start, st, g, c, offsets, actions):
             s[S_VF] += af * dt
             s[S_RF] += s[S_VF] * dt
             e = s[S_RF] - x
-            ad = af + kp * e + kv * (s[S_VF] - vh)
+            # damping for the whole stiffness M k_p + d k_x (k_x is not mass-scaled: on a light
+            # rod it dominates, and k_v = 2 zeta w alone leaves the loop underdamped)
+            kvi = kv if g[G_KXD] == 0.0 else 2.0 * g[G_ZETA] * math.sqrt(kp + g[G_KXD] * g[G_KX] / mass)
+            ad = af + kp * e + kvi * (s[S_VF] - vh)
             fd = (
                 mass * ad
                 + g[G_KX] * e

@@ -310,3 +310,58 @@ def test_valve_inversion_follows_iso6358_valves():
     assert c[K.C_CDIN] == pytest.approx(p.inlet_discharge_coeff, rel=1e-12)
     assert c[K.C_CDEX] == pytest.approx(1.5 * p.inlet_discharge_coeff, rel=1e-12)
     np.testing.assert_array_equal(plant_constants(p, 1e-3, 0.5, False), _constants(p)[1])  # c_d form: as before
+
+
+def _moving_action(**gains) -> np.ndarray:
+    """The position law's second action for a rod at rest whose speed then reads 5 mm/s (below the
+    RLS's threshold, so the mass estimate stays M_p and only the damping term sees the speed)."""
+    p = ActuatorParams.paper()
+    c = plant_constants(p, 1e-3, 0.5, False)
+    g = CascadeGains(**{**START["position"], "mass_floor_frac": 1.0, "mass_init_kg": p.moving_mass_kg, **gains})
+    meas = np.zeros((1, K.M_PREVIEW + 1))
+    meas[0, K.M_P1] = 3e5
+    meas[0, K.M_P2] = (3e5 * p.area_cap_m2 - p.ambient_pressure_pa * p.area_rod_m2) / p.area_annulus_m2
+    st = np.zeros((1, K.NS))
+    _step(meas, st, g, c, start=True)
+    meas[0, K.M_V] = 5e-3
+    act = np.zeros((1, 2))
+    K.cascade_step(meas, np.array([0]), st, g.vector(), c, np.array([10]), act)
+    assert np.all(np.abs(act) < 1.0)  # not saturated: the damping term shows
+    return act
+
+
+def test_stiffness_damping_is_the_damping_ratio_of_the_whole_stiffness():
+    # d = 1 damps M w^2 + k_x with ratio zeta: the same law as d = 0 with zeta' = zeta sqrt(1 + k_x / (M w^2))
+    m, w, zeta, kx = ActuatorParams.paper().moving_mass_kg, 30.0, 0.8, 400.0
+    base = {"omega_rad_s": w, "stiffness_n_per_m": kx, "friction_comp": 0.0}
+    damped = _moving_action(**base, zeta=zeta, stiffness_damping=1.0)
+    equivalent = _moving_action(**base, zeta=zeta * math.sqrt(1.0 + kx / (m * w * w)))
+    np.testing.assert_allclose(damped, equivalent, rtol=1e-9)
+    assert not np.allclose(damped, _moving_action(**base, zeta=zeta))
+    # without a stiffness floor the option changes nothing (limiting case)
+    no_kx = {**base, "stiffness_n_per_m": 0.0, "zeta": zeta}
+    np.testing.assert_allclose(_moving_action(**no_kx, stiffness_damping=1.0), _moving_action(**no_kx), rtol=1e-12)
+    assert CascadeGains().stiffness_damping == 0.0  # version 0.1's law by default
+
+
+def test_stiffness_damping_takes_the_overshoot_out_of_a_light_rods_step():
+    # nominal plant: no load, so k_x dominates M w^2. With a fast prefilter (nearly the raw step)
+    # the loop is the second-order M x'' + C x' + K x with K = M w^2 + k_x and C = 2 zeta w M (d = 0)
+    # or 2 zeta sqrt(M K) (d = 1): overshoot exp(-pi z / sqrt(1 - z^2)) at z = C / (2 sqrt(M K)).
+    m, w, kx = ActuatorParams.paper().moving_mass_kg, 30.0, 400.0
+    z0 = 2 * w * m / (2 * math.sqrt(m * (m * w * w + kx)))
+
+    def overshoot(d):
+        env = gym.make("ServoPneumatic-v0", randomize=False)
+        g = {**START["position"], "stiffness_n_per_m": kx, "omega_rad_s": w, "zeta": 1.0}
+        pol = CascadePolicy.from_env(env, CascadeGains(**{**g, "prefilter_rad_s": 200.0, "stiffness_damping": d}))
+        obs, _ = env.reset(seed=0, options={"x0_m": -0.02, "reference": {"values": np.full(800, 0.02)}})
+        xs = []
+        for k in range(800):
+            act, _ = pol.predict(obs, episode_start=np.array([k == 0]))
+            obs, _, _, _, info = env.step(act)
+            xs.append(info["x_m"])
+        return (max(xs) - 0.02) / 0.04
+
+    assert overshoot(0.0) == pytest.approx(math.exp(-math.pi * z0 / math.sqrt(1 - z0 * z0)), abs=0.08)
+    assert overshoot(1.0) < 0.05  # critically damped: no overshoot beyond the friction's and lags'
