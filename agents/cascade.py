@@ -26,7 +26,8 @@ class CascadeGains:
     """Gains of one task (SI). Position task: the motion loop; force task: the force loop."""
 
     omega_rad_s: float = 40.0
-    """motion-loop bandwidth w: k_p = w^2, k_v = 2 zeta w (position task; times the mass estimate)"""
+    """motion-loop bandwidth w: k_p = w^2, k_v = 2 zeta w (position task; times the mass estimate;
+    k_v also covers k_x with ``stiffness_damping``)"""
     zeta: float = 1.0
     """motion-loop damping ratio [-]"""
     ki_n_per_m_s: float = 1.0e4

@@ -152,10 +152,10 @@ def tune(controller: str, env_id: str, args: Args) -> dict:
     start = dict(getattr(base.load_module(), "START", {}).get(task_of(env_id), {}))
     if args.start_gains:
         start = _start_gains(args.start_gains, env_id)
-    x0 = np.log10([getattr(gtype(**start), k) for k in names]) if args.start_gains or _has_defaults(gtype) else None
+    x0 = _start_point(gtype(**start), names, box) if args.start_gains or _has_defaults(gtype) else None
     try:
         if x0 is not None:  # the dataclass defaults (a hand design) compete with the screen
-            f(np.clip(x0, box[:, 0], box[:, 1]))
+            f(x0)
         for theta in screen:
             f(theta)
         minimize(
@@ -199,6 +199,13 @@ def _start_gains(path: str, env_id: str) -> dict:
         raise ValueError(f"--start-gains {path}: no such file") from None
     except (json.JSONDecodeError, KeyError, TypeError) as exc:
         raise ValueError(f"--start-gains {path}: no gains entry for {env_id} ({exc!r})") from None
+
+
+def _start_point(gains, names: list[str], box: np.ndarray) -> np.ndarray:
+    """log10 of the gains' searched fields, clipped into the box; a field at 0 (an option that is
+    off, e.g. ``stiffness_damping``) starts at the box's low edge."""
+    v = np.array([float(getattr(gains, k)) for k in names])
+    return np.clip(np.log10(np.maximum(v, 10.0 ** box[:, 0])), box[:, 0], box[:, 1])
 
 
 def _has_defaults(gtype) -> bool:

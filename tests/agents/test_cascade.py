@@ -271,14 +271,21 @@ def test_ramp_approach_is_unchanged_by_the_push_option():
     np.testing.assert_array_equal(st, st2)  # 0 is the default: the shipped ramp law
 
 
+def _balanced_meas(p) -> np.ndarray:
+    """A rod at rest at x = 0 with p1 = 3 bar and p2 balancing it: no pneumatic force, the valves
+    work in their linear range."""
+    meas = np.zeros((1, K.M_PREVIEW + 1))
+    meas[0, K.M_P1] = 3e5
+    meas[0, K.M_P2] = (3e5 * p.area_cap_m2 - p.ambient_pressure_pa * p.area_rod_m2) / p.area_annulus_m2
+    return meas
+
+
 def _position_action(mass_estimate_kg: float, floor: float) -> np.ndarray:
     """The position law's first action after its start step, with the RLS mass estimate set."""
     p = ActuatorParams.paper()
     c = plant_constants(p, 1e-3, 0.5, False)
     gains = CascadeGains(**{**START["position"], "mass_floor_frac": floor})
-    meas = np.zeros((1, K.M_PREVIEW + 1))
-    meas[0, K.M_P1] = 3e5  # p2 balances it: no pneumatic force, the valves work in their linear range
-    meas[0, K.M_P2] = (3e5 * p.area_cap_m2 - p.ambient_pressure_pa * p.area_rod_m2) / p.area_annulus_m2
+    meas = _balanced_meas(p)
     meas[0, K.M_REF] = meas[0, K.M_PREVIEW] = 1e-3  # a 1 mm step: the law asks for an acceleration
     st = np.zeros((1, K.NS))
     _step(meas, st, gains, c, start=True)
@@ -318,9 +325,7 @@ def _moving_action(**gains) -> np.ndarray:
     p = ActuatorParams.paper()
     c = plant_constants(p, 1e-3, 0.5, False)
     g = CascadeGains(**{**START["position"], "mass_floor_frac": 1.0, "mass_init_kg": p.moving_mass_kg, **gains})
-    meas = np.zeros((1, K.M_PREVIEW + 1))
-    meas[0, K.M_P1] = 3e5
-    meas[0, K.M_P2] = (3e5 * p.area_cap_m2 - p.ambient_pressure_pa * p.area_rod_m2) / p.area_annulus_m2
+    meas = _balanced_meas(p)
     st = np.zeros((1, K.NS))
     _step(meas, st, g, c, start=True)
     meas[0, K.M_V] = 5e-3

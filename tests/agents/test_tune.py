@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 
 from agents import tune
@@ -121,3 +122,19 @@ def test_start_gains_that_are_missing_or_lack_the_task_are_refused_before_tuning
         with pytest.raises(SystemExit):
             tune.main(["--controller", "pid", "--env-id", "ServoPneumatic-v0", "--start-gains", str(path)])
         assert needle in capsys.readouterr().err
+
+
+def test_start_point_puts_an_off_option_at_the_box_edge_without_a_warning():
+    import warnings
+
+    from agents.cascade import SEARCH, CascadeGains
+
+    names = list(SEARCH["position"])
+    box = np.array([SEARCH["position"][k] for k in names])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # log10(0) would warn
+        x0 = tune._start_point(CascadeGains(), names, box)  # stiffness_damping = 0: off
+    j = names.index("stiffness_damping")
+    assert x0[j] == box[j, 0]
+    k = names.index("omega_rad_s")
+    assert x0[k] == np.clip(np.log10(CascadeGains().omega_rad_s), *box[k])
