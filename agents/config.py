@@ -7,6 +7,7 @@ constructor, checked against its signature so that a typo fails before training 
 from __future__ import annotations
 
 import inspect
+import math
 from pathlib import Path
 from typing import Any
 
@@ -22,7 +23,8 @@ RUNNER_KEYS = {
     "normalize": "VecNormalize kwargs, e.g. {norm_obs: true, norm_reward: true}",
     "env_kwargs": "keyword arguments of gym.make for the training env",
     "eval_env_kwargs": "overrides of env_kwargs for the periodic evaluation env",
-    "residual": "residual RL on a baseline: {base: cascade, scale: (0, 2]} (agents/residual.py); train.py "
+    "residual": "residual RL on a baseline: {base: cascade, scale: (0, 2], optional gate: |error| (m or N) "
+    "above which gate_scale (0, 2] applies} (agents/residual.py); train.py "
     "copies the baseline's tuned gains in as 'gains' and its behaviour hash as 'base_fingerprint'",
 }
 SMOKE_HYPERPARAMS: dict[str, dict[str, Any]] = {
@@ -113,12 +115,18 @@ def validate(hp: dict[str, Any], algo: str, where: str = "config") -> None:
         if (
             not isinstance(res, dict)
             or res.get("base") not in BASELINES
-            or set(res) - {"base", "scale", "gains", "base_fingerprint"}
+            or set(res) - {"base", "scale", "gains", "base_fingerprint", "gate", "gate_scale"}
         ):
             raise ConfigError(f"{where}: residual = {res!r}; {RUNNER_KEYS['residual']}, base in {list(BASELINES)}")
         sc = res.get("scale", 1.0)
         if isinstance(sc, bool) or not isinstance(sc, (int, float)) or not 0 < sc <= 2:
             raise ConfigError(f"{where}: residual.scale = {sc!r}; valid (0, 2]")
+        for key, hi in (("gate", math.inf), ("gate_scale", 2.0)):
+            v = res.get(key)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 < v <= hi):
+                raise ConfigError(f"{where}: residual.{key} = {v!r}; valid (0, {hi}] (task units for the gate: m or N)")
+        if "gate_scale" in res and res.get("gate") is None:
+            raise ConfigError(f"{where}: residual.gate_scale needs residual.gate (the |error| above which it applies)")
     act = (hp.get("policy_kwargs") or {}).get("activation_fn")
     if act is not None and act not in _ACTIVATIONS:
         raise ConfigError(f"{where}: policy_kwargs.activation_fn = {act!r}; valid {list(_ACTIVATIONS)}")

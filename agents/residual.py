@@ -6,6 +6,12 @@ cascade) supplies the structure a servopneumatic expert would build, the policy 
 the nominal-model controller gets wrong on the randomized plants. The baseline's gains are
 copied into the run's config at the start of training, so a later re-tuning of the baseline
 does not change a trained residual policy.
+
+An optional *gate* gives the policy more authority where the baseline is weakest: while the
+tracking error |r - y| exceeds ``gate`` (task units: m or N) the scale is ``gate_scale``
+instead of ``scale`` (with ``gate_scale`` 1 the policy can overrule a saturated baseline on
+acquisitions and large jumps, and near the reference it stays a small correction). The gate
+is a function of the observation (its ``error`` entry), so the policy knows which regime it is in.
 """
 
 from __future__ import annotations
@@ -37,7 +43,27 @@ def wrap_residual(policy, residual: dict, env_id: str, nominal=None) -> Residual
         base = base_policy(env, residual["base"], residual["gains"])
     finally:
         env.close()
-    return ResidualAgent(base, policy, float(residual.get("scale", 1.0)))
+    return ResidualAgent(base, policy, float(residual.get("scale", 1.0)), gate_of(residual))
+
+
+def gate_of(residual: dict) -> tuple[float, float] | None:
+    """(gate, gate_scale) of a residual config section, or None without a gate."""
+    if residual.get("gate") is None:
+        return None
+    return float(residual["gate"]), float(residual.get("gate_scale", 1.0))
+
+
+def scales(base_agent, observation, scale: float, gate: tuple[float, float] | None):
+    """The residual's scale per env: ``scale``, or ``gate_scale`` where |error| > ``gate``
+    (read from the observation through the baseline's layout: shape [n, 1]); a float without a gate."""
+    if gate is None:
+        return scale
+    layout, obs_scale = getattr(base_agent, "layout", None), getattr(base_agent, "scale", None)
+    if not layout or "error" not in layout:
+        raise ValueError("residual.gate needs a baseline that reads the observation's 'error' entry (cascade)")
+    obs = np.atleast_2d(np.asarray(observation, dtype=np.float64))
+    err = obs[:, layout["error"]].reshape(len(obs), -1)[:, 0] * obs_scale["error"]
+    return np.where(np.abs(err) > gate[0], gate[1], scale)[:, None]
 
 
 def freeze_base(residual: dict, env_id: str) -> dict:
@@ -82,16 +108,18 @@ def base_fingerprint(env_id: str, base: str, gains: dict, n_steps: int = 300) ->
     return h.hexdigest()[:16]
 
 
-def combine(base_action: np.ndarray, residual: np.ndarray, scale: float) -> np.ndarray:
-    """The applied action: base + scale * residual, clipped to the action box [-1, 1]."""
-    return np.clip(
-        np.asarray(base_action, dtype=np.float32) + np.float32(scale) * np.asarray(residual, np.float32), -1.0, 1.0
-    ).astype(np.float32)
+def combine(base_action: np.ndarray, residual: np.ndarray, scale) -> np.ndarray:
+    """The applied action: base + scale * residual, clipped to the action box [-1, 1] (scale: a
+    float, or one per env of shape [n, 1])."""
+    sc = np.asarray(scale, dtype=np.float32)
+    return np.clip(np.asarray(base_action, dtype=np.float32) + sc * np.asarray(residual, np.float32), -1.0, 1.0).astype(
+        np.float32
+    )
 
 
-def residual_vec_env(venv, base: str, gains: dict, scale: float):
+def residual_vec_env(venv, base: str, gains: dict, scale: float, gate: tuple[float, float] | None = None):
     """An SB3 VecEnv whose actions are residuals on the baseline's action (wraps the raw,
-    un-normalized VecEnv: the baseline reads SI observations)."""
+    un-normalized VecEnv: the baseline reads SI observations); ``gate``: see :func:`gate_of`."""
     from stable_baselines3.common.vec_env import VecEnvWrapper
 
     class ResidualVecEnv(VecEnvWrapper):
@@ -109,7 +137,7 @@ def residual_vec_env(venv, base: str, gains: dict, scale: float):
         def step_async(self, actions):
             a_base, _ = self.base.predict(self.obs, episode_start=self.starts)
             self.starts[:] = False
-            self.venv.step_async(combine(a_base, actions, scale))
+            self.venv.step_async(combine(a_base, actions, scales(self.base, self.obs, scale, gate)))
 
         def step_wait(self):
             obs, rew, dones, infos = self.venv.step_wait()
@@ -122,10 +150,10 @@ def residual_vec_env(venv, base: str, gains: dict, scale: float):
 class ResidualAgent:
     """Evaluation side: ``predict`` = baseline + scale x the (normalized-observation) policy."""
 
-    def __init__(self, base_agent, policy_agent, scale: float):
-        self.base, self.policy, self.scale = base_agent, policy_agent, float(scale)
+    def __init__(self, base_agent, policy_agent, scale: float, gate: tuple[float, float] | None = None):
+        self.base, self.policy, self.scale, self.gate = base_agent, policy_agent, float(scale), gate
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         a_base, _ = self.base.predict(observation, episode_start=episode_start)
         res, _ = self.policy.predict(observation, state=state, episode_start=episode_start, deterministic=deterministic)
-        return combine(a_base, res, self.scale), None
+        return combine(a_base, res, scales(self.base, observation, self.scale, self.gate)), None

@@ -10,7 +10,8 @@ import yaml
 import evaluate
 import train
 from agents.cascade import CascadeGains
-from agents.residual import ResidualAgent, base_policy, combine, residual_vec_env
+from agents.config import ConfigError, validate
+from agents.residual import ResidualAgent, base_policy, combine, gate_of, residual_vec_env, scales
 from agents.training import make_vec_env
 
 
@@ -51,6 +52,44 @@ def test_zero_residual_is_the_baseline_and_the_vec_env_applies_the_sum():
     plain = make_vec_env("ServoPneumatic-v0", 2, 5)
     plain.reset()
     assert not np.array_equal(o1, plain.step(a_base)[0])  # and the residual did change something
+
+
+class _Base:
+    """A baseline that reads the observation's error entry (column 0, in units of 0.01 m)."""
+
+    layout = {"error": slice(0, 1)}
+    scale = {"error": 0.01}
+
+    def predict(self, obs, state=None, episode_start=None):
+        return np.full((len(obs), 2), 0.9, np.float32), None
+
+
+def test_gate_gives_the_policy_gate_scale_only_beyond_the_error_threshold():
+    obs = np.array([[0.5], [-2.5], [1.49], [-1.51]])  # errors 5, -25, 14.9, -15.1 mm
+    got = scales(_Base(), obs, 0.15, (0.015, 1.0))
+    np.testing.assert_allclose(got[:, 0], [0.15, 1.0, 0.15, 1.0])
+    assert scales(_Base(), obs, 0.15, None) == 0.15  # no gate: the plain scale
+    agent = ResidualAgent(_Base(), _Const([-1.0, 0.05]), 0.15, (0.015, 1.0))
+    a, _ = agent.predict(obs)
+    # inside the gate 0.9 + 0.15 r; beyond it 0.9 + r, clipped to the action box
+    np.testing.assert_allclose(a, [[0.75, 0.9075], [-0.1, 0.95], [0.75, 0.9075], [-0.1, 0.95]], rtol=1e-6)
+    with pytest.raises(ValueError, match="error"):
+        scales(object(), obs, 0.15, (0.015, 1.0))
+
+
+def test_gate_config_is_checked_and_read():
+    assert gate_of({"base": "cascade"}) is None
+    assert gate_of({"base": "cascade", "gate": 0.02}) == (0.02, 1.0)
+    ok = {"n_envs": 2, "total_timesteps": 64, "policy": "MlpPolicy"}
+    hp = {**ok, "residual": {"base": "cascade", "scale": 0.15, "gate": 0.015, "gate_scale": 1.0}}
+    validate(hp, "ppo")
+    for bad, word in (
+        ({"gate": 0.0}, "residual.gate "),
+        ({"gate": 0.01, "gate_scale": 3.0}, "gate_scale"),
+        ({"gate_scale": 1.0}, "needs residual.gate"),
+    ):
+        with pytest.raises(ConfigError, match=word):
+            validate({**ok, "residual": {"base": "cascade", "scale": 0.15, **bad}}, "ppo")
 
 
 @pytest.mark.slow
