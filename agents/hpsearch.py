@@ -155,11 +155,10 @@ def check_disjoint(seed: int, n_envs: int, val_seeds: list[int]) -> None:
 def validation_episodes(env_id: str, hp: dict, val_seeds: list[int]):
     """The training distribution (the config's env kwargs, randomization on), one reference
     kind after the other, on the validation reset seeds."""
-    from agents.rollout import Episode
-    from pneumatic_gym.envs.references import KINDS
+    from agents.rollout import kinds_in_turn
 
     kw = {**(hp.get("env_kwargs") or {}), **(hp.get("eval_env_kwargs") or {}), "randomize": True}
-    return [Episode(dict(kw), s, {"reference": {"kind": KINDS[k % len(KINDS)]}}) for k, s in enumerate(val_seeds)]
+    return kinds_in_turn(val_seeds, kw)
 
 
 def validation_score(model, env_id: str, hp: dict, episodes, n_steps: int) -> dict:

@@ -26,6 +26,18 @@ class Episode:
     options: dict[str, Any]
 
 
+def kinds_in_turn(seeds, env_kwargs: dict, **options) -> list[Episode]:
+    """One episode per reset seed, the reference kinds (references.KINDS) in turn: the
+    training distribution's episodes of tuning, validation and held-out checks; ``options``
+    (e.g. ``params``) go to every reset."""
+    from pneumatic_gym.envs.references import KINDS
+
+    return [
+        Episode(dict(env_kwargs), int(s), {"reference": {"kind": KINDS[k % len(KINDS)]}, **options})
+        for k, s in enumerate(seeds)
+    ]
+
+
 TRACE_KEYS = ("x_m", "v_m_per_s", "ref", "force_n", "air_kg", "p1_pa", "p2_pa")
 
 

@@ -35,10 +35,9 @@ from agents import cli
 from agents.baselines import BASELINES, GAINS_DIR, get
 from agents.metrics import itae, step_metrics
 from agents.provenance import FINGERPRINT_KEY, simulator_fingerprint
-from agents.rollout import Episode, rollout
+from agents.rollout import Episode, kinds_in_turn, rollout
 from pneumatic_gym.atomic import atomic_write_text
 from pneumatic_gym.envs import ENV_IDS, MAX_EPISODE_STEPS, task_of
-from pneumatic_gym.envs.references import KINDS
 
 FAULT_PENALTY = 1e3
 TRAINING_ENV_KWARGS = {"randomize": True}
@@ -92,9 +91,7 @@ class Args:
 
 def training_episodes(n: int, seed: int) -> list[Episode]:
     """n episodes of the training distribution, the reference kinds in turn."""
-    return [
-        Episode(dict(TRAINING_ENV_KWARGS), seed + k, {"reference": {"kind": KINDS[k % len(KINDS)]}}) for k in range(n)
-    ]
+    return kinds_in_turn(range(seed, seed + n), TRAINING_ENV_KWARGS)
 
 
 def objective(

@@ -25,10 +25,9 @@ ENV_ID = "ServoPneumaticForce-v0"
 
 
 def episode_sets(n_val: int = 120, n_corner: int = 12, env_id: str = ENV_ID) -> dict:
-    from agents.rollout import Episode
+    from agents.rollout import kinds_in_turn
     from agents.suite import corner_params
     from pneumatic_gym.envs import task_of
-    from pneumatic_gym.envs.references import KINDS
     from pneumatic_gym.envs.task import make_spec
 
     force = task_of(env_id) == "force"
@@ -36,17 +35,12 @@ def episode_sets(n_val: int = 120, n_corner: int = 12, env_id: str = ENV_ID) -> 
     hard = corner_params(spec.nominal, spec.ranges, True, force)
     light = corner_params(spec.nominal, spec.ranges, False, force)
 
-    def ref(k):
-        return {"kind": KINDS[k % len(KINDS)]}
-
+    kw = {"randomize": True}
+    corner = range(6000, 6000 + n_corner)
     return {
-        "validation": [Episode({"randomize": True}, 7000 + k, {"reference": ref(k)}) for k in range(n_val)],
-        "hard_corner": [
-            Episode({"randomize": True}, 6000 + k, {"reference": ref(k), "params": hard}) for k in range(n_corner)
-        ],
-        "light_corner": [
-            Episode({"randomize": True}, 6000 + k, {"reference": ref(k), "params": light}) for k in range(n_corner)
-        ],
+        "validation": kinds_in_turn(range(7000, 7000 + n_val), kw),
+        "hard_corner": kinds_in_turn(corner, kw, params=hard),
+        "light_corner": kinds_in_turn(corner, kw, params=light),
     }
 
 
