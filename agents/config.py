@@ -19,7 +19,8 @@ ALGOS = ("ppo", "sac")
 RUNNER_KEYS = {
     "n_envs": "parallel envs of the native batched VecEnv (int >= 1)",
     "total_timesteps": "env steps to train, summed over envs (int >= 1)",
-    "policy": "SB3 policy class name, e.g. MlpPolicy",
+    "policy": "SB3 policy class name, e.g. MlpPolicy, or AsymmetricMlpPolicy (PPO: a critic that also reads "
+    "the privileged entries, env_kwargs.include_privileged: true; agents/asymmetric.py)",
     "normalize": "VecNormalize kwargs, e.g. {norm_obs: true, norm_reward: true}",
     "env_kwargs": "keyword arguments of gym.make for the training env",
     "eval_env_kwargs": "overrides of env_kwargs for the periodic evaluation env",
@@ -108,6 +109,10 @@ def validate(hp: dict[str, Any], algo: str, where: str = "config") -> None:
             f"{where}: unknown key(s) {sorted(unknown)}; runner keys {sorted(RUNNER_KEYS)}, "
             f"{algo.upper()} arguments {sorted(allowed)}"
         )
+    if hp.get("policy") == "AsymmetricMlpPolicy" and (
+        algo != "ppo" or not (hp.get("env_kwargs") or {}).get("include_privileged")
+    ):
+        raise ConfigError(f"{where}: policy AsymmetricMlpPolicy needs algo ppo and env_kwargs.include_privileged: true")
     res = hp.get("residual")
     if res is not None:
         from .baselines import BASELINES

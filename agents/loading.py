@@ -129,6 +129,13 @@ def _with_residual(agent, label: str, cfg_path: Path, env_id: str):
     its frozen gains, built for the nominal plant of the run's own env_kwargs (the one the
     policy learned its corrections on, whatever plant it is evaluated on)."""
     hp = yaml.safe_load(cfg_path.read_text()).get("hyperparams") or {}
+    model = getattr(agent, "model", None)
+    n_priv = getattr(getattr(model, "policy", None), "n_privileged", 0)
+    if n_priv:  # an asymmetric actor-critic: its actor never reads the privileged entries
+        from .asymmetric import PadPrivileged
+
+        dim = int(model.observation_space.shape[0])  # type: ignore[union-attr]
+        agent, label = PadPrivileged(agent, n_priv, dim), f"{label} (asymmetric critic)"
     res = hp.get("residual")
     if not res:
         return agent, label

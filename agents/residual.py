@@ -59,7 +59,7 @@ def scales(base_agent, observation, scale: float, gate: tuple[float, float] | No
     if gate is None:
         return scale
     layout, obs_scale = getattr(base_agent, "layout", None), getattr(base_agent, "scale", None)
-    if not layout or "error" not in layout:
+    if not layout or "error" not in layout or obs_scale is None:
         raise ValueError("residual.gate needs a baseline that reads the observation's 'error' entry (cascade)")
     obs = np.atleast_2d(np.asarray(observation, dtype=np.float64))
     err = obs[:, layout["error"]].reshape(len(obs), -1)[:, 0] * obs_scale["error"]

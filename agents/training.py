@@ -223,15 +223,13 @@ def train(
         venv.seed(seed + done)  # fresh episodes, not a replay of the first ones
     else:
         venv = VecNormalize(venv, gamma=hp.get("gamma", 0.99), **norm)
-        model = algo(
-            hp.get("policy", "MlpPolicy"),
-            venv,
-            seed=seed,
-            verbose=0,
-            device="cpu",
-            tensorboard_log=str(run / "tb"),
-            **algo_kwargs(hp),
-        )
+        from .asymmetric import resolve
+
+        policy, extra = resolve(hp, env_id)
+        kw = algo_kwargs(hp)
+        if extra:
+            kw["policy_kwargs"] = {**kw.get("policy_kwargs", {}), **extra}
+        model = algo(policy, venv, seed=seed, verbose=0, device="cpu", tensorboard_log=str(run / "tb"), **kw)
         done = 0
     eval_env = VecNormalize(eval_env, training=False, norm_reward=False, norm_obs=norm.get("norm_obs", True))
     remaining = int(hp["total_timesteps"]) - done
