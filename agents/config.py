@@ -25,7 +25,7 @@ RUNNER_KEYS = {
     "env_kwargs": "keyword arguments of gym.make for the training env",
     "eval_env_kwargs": "overrides of env_kwargs for the periodic evaluation env",
     "residual": "residual RL on a baseline: {base: cascade, scale: (0, 2], optional gate: |error| (m or N) "
-    "above which gate_scale (0, 2] applies} (agents/residual.py); train.py "
+    "above which gate_scale (0, 2] applies, hold_steps: policy rate divider} (agents/residual.py); train.py "
     "copies the baseline's tuned gains in as 'gains' and its behaviour hash as 'base_fingerprint'",
 }
 SMOKE_HYPERPARAMS: dict[str, dict[str, Any]] = {
@@ -115,29 +115,37 @@ def validate(hp: dict[str, Any], algo: str, where: str = "config") -> None:
         raise ConfigError(f"{where}: policy AsymmetricMlpPolicy needs algo ppo and env_kwargs.include_privileged: true")
     res = hp.get("residual")
     if res is not None:
-        from .baselines import BASELINES
-
-        if (
-            not isinstance(res, dict)
-            or res.get("base") not in BASELINES
-            or set(res) - {"base", "scale", "gains", "base_fingerprint", "gate", "gate_scale"}
-        ):
-            raise ConfigError(f"{where}: residual = {res!r}; {RUNNER_KEYS['residual']}, base in {list(BASELINES)}")
-        sc = res.get("scale", 1.0)
-        if isinstance(sc, bool) or not isinstance(sc, (int, float)) or not 0 < sc <= 2:
-            raise ConfigError(f"{where}: residual.scale = {sc!r}; valid (0, 2]")
-        for key, hi in (("gate", math.inf), ("gate_scale", 2.0)):
-            v = res.get(key)
-            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 < v <= hi):
-                raise ConfigError(f"{where}: residual.{key} = {v!r}; valid (0, {hi}] (task units for the gate: m or N)")
-        if "gate_scale" in res and res.get("gate") is None:
-            raise ConfigError(f"{where}: residual.gate_scale needs residual.gate (the |error| above which it applies)")
+        _validate_residual(res, where)
     act = (hp.get("policy_kwargs") or {}).get("activation_fn")
     if act is not None and act not in _ACTIVATIONS:
         raise ConfigError(f"{where}: policy_kwargs.activation_fn = {act!r}; valid {list(_ACTIVATIONS)}")
     lr = hp.get("learning_rate", 1e-3)
     if not isinstance(lr, (int, float)) or not 0 < lr < 1:
         raise ConfigError(f"{where}: learning_rate = {lr!r}; valid (0, 1)")
+
+
+def _validate_residual(res: Any, where: str) -> None:
+    """The ``residual`` section's checks (agents/residual.py)."""
+    from .baselines import BASELINES
+
+    if (
+        not isinstance(res, dict)
+        or res.get("base") not in BASELINES
+        or set(res) - {"base", "scale", "gains", "base_fingerprint", "gate", "gate_scale", "hold_steps"}
+    ):
+        raise ConfigError(f"{where}: residual = {res!r}; {RUNNER_KEYS['residual']}, base in {list(BASELINES)}")
+    sc = res.get("scale", 1.0)
+    if isinstance(sc, bool) or not isinstance(sc, (int, float)) or not 0 < sc <= 2:
+        raise ConfigError(f"{where}: residual.scale = {sc!r}; valid (0, 2]")
+    for key, hi in (("gate", math.inf), ("gate_scale", 2.0)):
+        v = res.get(key)
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 < v <= hi):
+            raise ConfigError(f"{where}: residual.{key} = {v!r}; valid (0, {hi}] (task units for the gate: m or N)")
+    hs = res.get("hold_steps", 1)
+    if isinstance(hs, bool) or not isinstance(hs, int) or not 1 <= hs <= 100:
+        raise ConfigError(f"{where}: residual.hold_steps = {hs!r}; valid integers 1 .. 100 (control steps)")
+    if "gate_scale" in res and res.get("gate") is None:
+        raise ConfigError(f"{where}: residual.gate_scale needs residual.gate (the |error| above which it applies)")
 
 
 def algo_kwargs(hp: dict[str, Any]) -> dict[str, Any]:

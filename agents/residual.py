@@ -12,6 +12,11 @@ tracking error |r - y| exceeds ``gate`` (task units: m or N) the scale is ``gate
 instead of ``scale`` (with ``gate_scale`` 1 the policy can overrule a saturated baseline on
 acquisitions and large jumps, and near the reference it stays a small correction). The gate
 is a function of the observation (its ``error`` entry), so the policy knows which regime it is in.
+
+``hold_steps`` k > 1 runs the policy at a k times lower rate than the baseline: the policy's
+correction is held for k control steps while the baseline acts on every one (a training
+step is then k env steps, its reward their sum), which gives each decision a visible effect
+and the discount a k times longer horizon.
 """
 
 from __future__ import annotations
@@ -43,7 +48,12 @@ def wrap_residual(policy, residual: dict, env_id: str, nominal=None) -> Residual
         base = base_policy(env, residual["base"], residual["gains"])
     finally:
         env.close()
-    return ResidualAgent(base, policy, float(residual.get("scale", 1.0)), gate_of(residual))
+    return ResidualAgent(base, policy, float(residual.get("scale", 1.0)), gate_of(residual), hold_of(residual))
+
+
+def hold_of(residual: dict) -> int:
+    """Control steps the policy holds its correction for (``hold_steps``, default 1)."""
+    return int(residual.get("hold_steps", 1))
 
 
 def gate_of(residual: dict) -> tuple[float, float] | None:
@@ -117,9 +127,13 @@ def combine(base_action: np.ndarray, residual: np.ndarray, scale) -> np.ndarray:
     )
 
 
-def residual_vec_env(venv, base: str, gains: dict, scale: float, gate: tuple[float, float] | None = None):
+def residual_vec_env(
+    venv, base: str, gains: dict, scale: float, gate: tuple[float, float] | None = None, hold: int = 1
+):
     """An SB3 VecEnv whose actions are residuals on the baseline's action (wraps the raw,
-    un-normalized VecEnv: the baseline reads SI observations); ``gate``: see :func:`gate_of`."""
+    un-normalized VecEnv: the baseline reads SI observations); ``gate``: see :func:`gate_of`;
+    ``hold``: one step of this VecEnv is ``hold`` steps of ``venv`` with the residual held
+    (rewards summed; an env whose episode ends inside gets no residual for the rest of it)."""
     from stable_baselines3.common.vec_env import VecEnvWrapper
 
     class ResidualVecEnv(VecEnvWrapper):
@@ -128,32 +142,59 @@ def residual_vec_env(venv, base: str, gains: dict, scale: float, gate: tuple[flo
             self.base = base_policy(venv, base, gains)
             self.obs = None
             self.starts = np.ones(venv.num_envs, dtype=bool)
+            self.residual = np.zeros((venv.num_envs, 2), dtype=np.float32)
 
         def reset(self):
             self.obs = self.venv.reset()
             self.starts[:] = True
             return self.obs
 
-        def step_async(self, actions):
+        def _step(self, residual):
             a_base, _ = self.base.predict(self.obs, episode_start=self.starts)
-            self.starts[:] = False
-            self.venv.step_async(combine(a_base, actions, scales(self.base, self.obs, scale, gate)))
-
-        def step_wait(self):
+            self.venv.step_async(combine(a_base, residual, scales(self.base, self.obs, scale, gate)))
             obs, rew, dones, infos = self.venv.step_wait()
             self.obs, self.starts = obs, np.asarray(dones, dtype=bool).copy()
             return obs, rew, dones, infos
+
+        def step_async(self, actions):
+            self.residual = np.asarray(actions, dtype=np.float32).reshape(self.num_envs, -1)
+
+        def step_wait(self):
+            if hold == 1:
+                return self._step(self.residual)
+            total = np.zeros(self.num_envs, dtype=np.float32)
+            ended = np.zeros(self.num_envs, dtype=bool)
+            out_infos: list = [None] * self.num_envs
+            for _ in range(hold):
+                obs, rew, dones, infos = self._step(np.where(ended[:, None], 0.0, self.residual))
+                for i in np.flatnonzero(~ended):
+                    total[i] += rew[i]
+                    out_infos[i] = infos[i]  # an episode's last info (terminal_observation) stays
+                ended |= np.asarray(dones, dtype=bool)
+            return obs, total, ended, out_infos
 
     return ResidualVecEnv()
 
 
 class ResidualAgent:
-    """Evaluation side: ``predict`` = baseline + scale x the (normalized-observation) policy."""
+    """Evaluation side: ``predict`` = baseline + scale x the (normalized-observation) policy,
+    the policy's correction held for ``hold`` steps (counted from each env's episode start)."""
 
-    def __init__(self, base_agent, policy_agent, scale: float, gate: tuple[float, float] | None = None):
+    def __init__(self, base_agent, policy_agent, scale: float, gate: tuple[float, float] | None = None, hold: int = 1):
         self.base, self.policy, self.scale, self.gate = base_agent, policy_agent, float(scale), gate
+        self.hold, self.count, self.held = int(hold), np.zeros(0, dtype=np.int64), np.zeros((0, 2), np.float32)
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         a_base, _ = self.base.predict(observation, episode_start=episode_start)
         res, _ = self.policy.predict(observation, state=state, episode_start=episode_start, deterministic=deterministic)
+        if self.hold > 1:
+            res = np.asarray(res, dtype=np.float32).reshape(len(np.atleast_2d(observation)), -1)
+            if len(self.count) != len(res):
+                self.count, self.held = np.zeros(len(res), dtype=np.int64), res.copy()
+            if episode_start is not None:
+                self.count[np.asarray(episode_start, dtype=bool).reshape(-1)] = 0
+            due = self.count % self.hold == 0
+            self.held[due] = res[due]
+            self.count += 1
+            res = self.held.copy()
         return combine(a_base, res, scales(self.base, observation, self.scale, self.gate)), None

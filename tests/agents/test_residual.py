@@ -11,7 +11,7 @@ import evaluate
 import train
 from agents.cascade import CascadeGains
 from agents.config import ConfigError, validate
-from agents.residual import ResidualAgent, base_policy, combine, gate_of, residual_vec_env, scales
+from agents.residual import ResidualAgent, base_policy, combine, gate_of, hold_of, residual_vec_env, scales
 from agents.training import make_vec_env
 
 
@@ -90,6 +90,54 @@ def test_gate_config_is_checked_and_read():
     ):
         with pytest.raises(ConfigError, match=word):
             validate({**ok, "residual": {"base": "cascade", "scale": 0.15, **bad}}, "ppo")
+
+
+class _Count:
+    """A policy whose residual is the number of calls so far (both channels, times 0.1)."""
+
+    def __init__(self):
+        self.calls = 0
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        self.calls += 1
+        return np.full((len(np.atleast_2d(obs)), 2), 0.1 * self.calls, np.float32), None
+
+
+def test_held_residual_is_refreshed_every_hold_steps_from_each_episode_start():
+    agent = ResidualAgent(_Base(), _Count(), 0.1, None, hold=3)
+    obs = np.zeros((2, 1))
+    got = []
+    for t in range(7):
+        start = np.array([t == 0, t in (0, 4)])  # env 1 restarts at step 4
+        got.append((agent.predict(obs, episode_start=start)[0][:, 0] - 0.9) / 0.1)
+    # env 0 takes the policy's output at steps 0, 3, 6; env 1 at 0, 3 and again at 4 (restart)
+    np.testing.assert_allclose(np.array(got)[:, 0], [0.1, 0.1, 0.1, 0.4, 0.4, 0.4, 0.7], atol=1e-5)
+    np.testing.assert_allclose(np.array(got)[:, 1], [0.1, 0.1, 0.1, 0.4, 0.5, 0.5, 0.5], atol=1e-5)
+    assert hold_of({"base": "cascade"}) == 1 and hold_of({"hold_steps": 5}) == 5
+
+
+def test_held_residual_vec_env_steps_hold_times_and_sums_the_rewards():
+    gains = CascadeGains().to_dict()
+    venv = residual_vec_env(make_vec_env("ServoPneumatic-v0", 2, 5), "cascade", gains, 0.3, hold=3)
+    twin = make_vec_env("ServoPneumatic-v0", 2, 5)
+    venv.reset()
+    o_twin = twin.reset()
+    base = base_policy(twin, "cascade", gains)
+    res = np.array([[0.5, -0.5], [-1.0, 1.0]], np.float32)
+    o3, r3, d3, _ = venv.step(res)
+    total, start = np.zeros(2), np.ones(2, bool)
+    for _ in range(3):  # the baseline acts on every step, the residual is held
+        a_base, _ = base.predict(o_twin, episode_start=start)
+        start[:] = False
+        o_twin, r, _, _ = twin.step(combine(a_base, res, 0.3))
+        total += r
+    np.testing.assert_array_equal(o3, o_twin)
+    np.testing.assert_allclose(r3, total, rtol=1e-6)
+    assert not d3.any()
+    ok = {"n_envs": 2, "total_timesteps": 64, "policy": "MlpPolicy"}
+    for bad in (0, 1.5, True):
+        with pytest.raises(ConfigError, match="residual.hold_steps"):
+            validate({**ok, "residual": {"base": "cascade", "scale": 0.15, "hold_steps": bad}}, "ppo")
 
 
 @pytest.mark.slow
