@@ -24,6 +24,8 @@ RUNNER_KEYS = {
     "normalize": "VecNormalize kwargs, e.g. {norm_obs: true, norm_reward: true}",
     "env_kwargs": "keyword arguments of gym.make for the training env",
     "eval_env_kwargs": "overrides of env_kwargs for the periodic evaluation env",
+    "critic_burn_in": "env steps at the start of a run during which only the critic learns (int >= 0; "
+    "agents/burn_in.py)",
     "residual": "residual RL on a baseline: {base: cascade, scale: (0, 2], optional gate: |error| (m or N) "
     "above which gate_scale (0, 2] applies, hold_steps: policy rate divider} (agents/residual.py); train.py "
     "copies the baseline's tuned gains in as 'gains' and its behaviour hash as 'base_fingerprint'",
@@ -99,6 +101,9 @@ def validate(hp: dict[str, Any], algo: str, where: str = "config") -> None:
         v = hp.get(key)
         if not isinstance(v, int) or isinstance(v, bool) or v < 1:
             raise ConfigError(f"{where}: {key} = {v!r}; {RUNNER_KEYS[key]}")
+    b = hp.get("critic_burn_in", 0)
+    if not isinstance(b, int) or isinstance(b, bool) or b < 0:
+        raise ConfigError(f"{where}: critic_burn_in = {b!r}; {RUNNER_KEYS['critic_burn_in']}")
     for key in ("normalize", "env_kwargs", "eval_env_kwargs", "policy_kwargs"):
         if key in hp and not isinstance(hp[key], dict):
             raise ConfigError(f"{where}: {key} must be a mapping, got {type(hp[key]).__name__}")

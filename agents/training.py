@@ -234,7 +234,11 @@ def train(
     remaining = int(hp["total_timesteps"]) - done
     if remaining > 0:
         cb = _callbacks(run, eval_env, int(args["eval_freq"]), int(args["eval_episodes"]), int(args["checkpoint_freq"]))
-        callback = [cb, *extra_callbacks] if extra_callbacks else cb
+        callback = [cb, *extra_callbacks]
+        if hp.get("critic_burn_in"):
+            from .burn_in import burn_in_callback
+
+            callback.append(burn_in_callback(int(hp["critic_burn_in"])))
         model.learn(
             remaining, callback=callback, progress_bar=progress_bar, reset_num_timesteps=not state, tb_log_name="run"
         )

@@ -1,0 +1,63 @@
+"""Critic burn-in (Silver et al. 2018, "Residual policy learning"): the updates on the data of
+the first ``critic_burn_in`` env steps of a run train only the critic; the actor stays as
+initialized.
+
+Why: a residual policy starts as its baseline (its output is near zero at initialization),
+but PPO's first updates are driven by a critic that has not yet learned the return (its
+explained variance starts below 0). Measured on validation episodes, the shipped residual
+PPO's own training return is below the cascade's (1468 at 8 M steps, 1492 after 24 M,
+against 1523 for the cascade alone): training moved it away from its baseline and climbs back
+slowly. With the actor frozen until the critic fits, the policy's first updates start from
+the baseline with informative advantages.
+"""
+
+from __future__ import annotations
+
+
+def actor_parameters(model) -> list:
+    """The parameters that shape the actions of an SB3 PPO or SAC model (not the critic's)."""
+    pol = model.policy
+    if hasattr(pol, "actor"):  # SAC (and TD3-like policies)
+        return list(pol.actor.parameters())
+    params = [*pol.action_net.parameters(), *pol.mlp_extractor.policy_net.parameters()]
+    if getattr(pol, "log_std", None) is not None:
+        params.append(pol.log_std)
+    if not pol.share_features_extractor:
+        params += list(pol.pi_features_extractor.parameters())
+    return params
+
+
+def burn_in_callback(n_steps: int):
+    """An SB3 callback that freezes the actor until the run has taken ``n_steps`` env steps
+    (a resumed run past them is not frozen)."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class CriticBurnIn(BaseCallback):
+        def __init__(self):
+            super().__init__()
+            self.frozen = False
+
+        def _set(self, frozen: bool) -> None:
+            for p in actor_parameters(self.model):
+                p.requires_grad_(not frozen)
+            self.frozen = frozen
+
+        def _on_training_start(self) -> None:
+            if self.num_timesteps < n_steps:
+                self._set(True)
+
+        def _on_step(self) -> bool:
+            # SAC trains between steps; PPO after the rollout (checked in _on_rollout_end too)
+            if self.frozen and self.num_timesteps > n_steps:
+                self._set(False)
+            return True
+
+        def _on_rollout_end(self) -> None:
+            if self.frozen and self.num_timesteps > n_steps:
+                self._set(False)
+
+        def _on_training_end(self) -> None:
+            if self.frozen:
+                self._set(False)
+
+    return CriticBurnIn()
