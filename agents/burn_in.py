@@ -4,11 +4,11 @@ initialized.
 
 Why: a residual policy starts as its baseline (its output is near zero at initialization),
 but PPO's first updates are driven by a critic that has not yet learned the return (its
-explained variance starts below 0). Measured on validation episodes, the shipped residual
-PPO's own training return is below the cascade's (1468 at 8 M steps, 1492 after 24 M,
-against 1523 for the cascade alone): training moved it away from its baseline and climbs back
-slowly. With the actor frozen until the critic fits, the policy's first updates start from
-the baseline with informative advantages.
+explained variance starts below 0), and on validation episodes the shipped residual PPO's
+own training return is below the cascade's (1468 at 8 M steps against 1523). Freezing the
+actor until the critic fits lets the first policy updates start from the baseline with
+informative advantages. Measured (docs/controllers.md): 1 M steps of burn-in did not lift the
+residual PPO, so the shipped config leaves it off.
 """
 
 from __future__ import annotations

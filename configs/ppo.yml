@@ -5,7 +5,9 @@
 # (agents/residual.py). Stand-alone policies (no baseline underneath): configs/pure/.
 ServoPneumatic-v0:
   n_envs: 64  # serial batch kernel (agents/training.py)
-  total_timesteps: 8_000_000
+  # 24 M, not 8 M: on validation episodes the three seeds' ITAE falls 5-15 % from 8 M to 24 M
+  # (docs/controllers.md); 31-44 min a run with two or three sharing this 2-core machine
+  total_timesteps: 24_000_000
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
   # 80 % of the tracking weight on exp(-|e| / 2 mm): the linear term alone is flat at the mm

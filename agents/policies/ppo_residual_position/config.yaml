@@ -1,10 +1,10 @@
 args:
   algo: ppo
   env_id: ServoPneumatic-v0
-  name: seed1
-  runs_dir: /tmp/runs/resppo_kxd
+  name: total_timesteps=24000000__seed2
+  runs_dir: /tmp/runs/long24s2
   resume: null
-  seed: 1
+  seed: 2
   total_timesteps: null
   n_envs: null
   config_dir: null
@@ -13,9 +13,11 @@ args:
   checkpoint_freq: 1000000
   torch_threads: 1
   progress_bar: false
+  set:
+  - total_timesteps=24000000
 hyperparams:
   n_envs: 64
-  total_timesteps: 8000000
+  total_timesteps: 24000000
   policy: MlpPolicy
   normalize:
     norm_obs: true
@@ -85,4 +87,4 @@ versions:
   torch: 2.13.0+cpu
   numpy: 2.4.6
 simulator_fingerprint: 19e14a83f02448c3
-created: '2026-12-17T16:38:24'
+created: '2026-12-17T19:33:22'
