@@ -127,7 +127,8 @@ def load_run(run: Path | str, which: str = "model") -> Loaded:
 def _with_residual(agent, label: str, cfg_path: Path, env_id: str):
     """Wrap a residual policy (config hyperparams.residual) with the baseline it was trained on:
     its frozen gains, built for the nominal plant of the run's own env_kwargs (the one the
-    policy learned its corrections on, whatever plant it is evaluated on)."""
+    policy learned its corrections on, whatever plant it is evaluated on). An asymmetric
+    actor-critic (agents/asymmetric.py) first gets zeros padded for its privileged entries."""
     hp = yaml.safe_load(cfg_path.read_text()).get("hyperparams") or {}
     model = getattr(agent, "model", None)
     n_priv = getattr(getattr(model, "policy", None), "n_privileged", 0)
