@@ -86,16 +86,12 @@ def n_privileged(env_id: str, env_kwargs: dict) -> int:
         env.close()
 
 
-class PadPrivileged:
-    """An asymmetric policy on envs without privileged entries (the benchmark's, a real rig):
-    appends zeros in their place, which its actor never reads (observations that already
-    have them pass as they are)."""
-
-    def __init__(self, agent, n_privileged: int, obs_dim: int):
-        self.agent, self.n, self.dim = agent, int(n_privileged), int(obs_dim)
-
-    def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        obs = np.asarray(observation, dtype=np.float32)
-        if obs.shape[-1] == self.dim - self.n:
-            obs = np.concatenate([obs, np.zeros((*obs.shape[:-1], self.n), dtype=np.float32)], axis=-1)
-        return self.agent.predict(obs, state, episode_start, deterministic)
+def pad_privileged(model, observation: np.ndarray) -> np.ndarray:
+    """``observation`` for ``model``: an asymmetric policy read on an env without privileged
+    entries (the benchmark's, a rig) gets zeros in their place, which its actor never reads;
+    any other model or observation passes as it is."""
+    n = getattr(getattr(model, "policy", None), "n_privileged", 0)
+    obs = np.asarray(observation)
+    if not n or obs.shape[-1] != int(model.observation_space.shape[0]) - n:
+        return observation
+    return np.concatenate([obs, np.zeros((*obs.shape[:-1], n), dtype=obs.dtype)], axis=-1)

@@ -46,15 +46,10 @@ def burn_in_callback(n_steps: int):
             if self.num_timesteps < n_steps:
                 self._set(True)
 
-        def _on_step(self) -> bool:
-            # SAC trains between steps; PPO after the rollout (checked in _on_rollout_end too)
+        def _on_step(self) -> bool:  # every env step, inside PPO's rollouts and between SAC's updates
             if self.frozen and self.num_timesteps > n_steps:
                 self._set(False)
             return True
-
-        def _on_rollout_end(self) -> None:
-            if self.frozen and self.num_timesteps > n_steps:
-                self._set(False)
 
         def _on_training_end(self) -> None:
             if self.frozen:

@@ -114,10 +114,12 @@ def validate(hp: dict[str, Any], algo: str, where: str = "config") -> None:
             f"{where}: unknown key(s) {sorted(unknown)}; runner keys {sorted(RUNNER_KEYS)}, "
             f"{algo.upper()} arguments {sorted(allowed)}"
         )
-    if hp.get("policy") == "AsymmetricMlpPolicy" and (
+    from .asymmetric import POLICY_NAME
+
+    if hp.get("policy") == POLICY_NAME and (
         algo != "ppo" or not (hp.get("env_kwargs") or {}).get("include_privileged")
     ):
-        raise ConfigError(f"{where}: policy AsymmetricMlpPolicy needs algo ppo and env_kwargs.include_privileged: true")
+        raise ConfigError(f"{where}: policy {POLICY_NAME} needs algo ppo and env_kwargs.include_privileged: true")
     res = hp.get("residual")
     if res is not None:
         _validate_residual(res, where)

@@ -39,8 +39,16 @@ class NormalizedModel:
         self.model, self.norm = model, vecnormalize
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        obs = observation if self.norm is None else self.norm.normalize_obs(observation)
+        from .asymmetric import pad_privileged
+
+        obs = pad_privileged(self.model, observation)
+        obs = obs if self.norm is None else self.norm.normalize_obs(obs)
         return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
+
+    @property
+    def label_suffix(self) -> str:
+        """What the report adds to the model's label (an asymmetric critic's zero padding)."""
+        return " (asymmetric critic)" if getattr(self.model.policy, "n_privileged", 0) else ""
 
 
 def _shown(path: Path) -> str:
@@ -96,7 +104,8 @@ def _check_obs(model, norm, env_id: str, source: Path) -> None:
     want = tuple(env.observation_space.shape or ())
     env.close()
     got = tuple(getattr(model.observation_space, "shape", ()) or ())
-    if got != want:
+    n_priv = getattr(getattr(model, "policy", None), "n_privileged", 0)  # padded with zeros (asymmetric.py)
+    if got != want and got != (want[0] + n_priv,):
         raise ValueError(f"{source}: the model observes shape {got}, {env_id} gives {want}")
     mean = getattr(getattr(norm, "obs_rms", None), "mean", None)
     if mean is not None and tuple(mean.shape) != want:
@@ -119,7 +128,8 @@ def load_run(run: Path | str, which: str = "model") -> Loaded:
         raise FileNotFoundError(f"{model_path} not found")
     norm_name = "vecnormalize.pkl" if which == "model" else "best_vecnormalize.pkl"
     _, model = _load_model(model_path, algo)
-    agent, label = NormalizedModel(model, _load_norm(run / norm_name)), f"{algo.upper()} policy, {_shown(model_path)}"
+    agent = NormalizedModel(model, _load_norm(run / norm_name))
+    label = f"{algo.upper()} policy, {_shown(model_path)}{agent.label_suffix}"
     agent, label = _with_residual(agent, label, cfg_path, env_id)
     return Loaded(run.name, env_id, agent, "policy", label, cfg_path)
 
@@ -127,16 +137,8 @@ def load_run(run: Path | str, which: str = "model") -> Loaded:
 def _with_residual(agent, label: str, cfg_path: Path, env_id: str):
     """Wrap a residual policy (config hyperparams.residual) with the baseline it was trained on:
     its frozen gains, built for the nominal plant of the run's own env_kwargs (the one the
-    policy learned its corrections on, whatever plant it is evaluated on). An asymmetric
-    actor-critic (agents/asymmetric.py) first gets zeros padded for its privileged entries."""
+    policy learned its corrections on, whatever plant it is evaluated on)."""
     hp = yaml.safe_load(cfg_path.read_text()).get("hyperparams") or {}
-    model = getattr(agent, "model", None)
-    n_priv = getattr(getattr(model, "policy", None), "n_privileged", 0)
-    if n_priv:  # an asymmetric actor-critic: its actor never reads the privileged entries
-        from .asymmetric import PadPrivileged
-
-        dim = int(model.observation_space.shape[0])  # type: ignore[union-attr]
-        agent, label = PadPrivileged(agent, n_priv, dim), f"{label} (asymmetric critic)"
     res = hp.get("residual")
     if not res:
         return agent, label
@@ -176,8 +178,9 @@ def load_checkpoint(
     algo, model = _load_model(path, algo)
     if not cfg_path.exists():
         _check_obs(model, norm, env_id, path)
-    label = f"{algo.upper()} policy, {_shown(path)}" + (f" + {_shown(Path(vecnormalize))}" if vecnormalize else "")
     agent = NormalizedModel(model, norm)
+    label = f"{algo.upper()} policy, {_shown(path)}" + (f" + {_shown(Path(vecnormalize))}" if vecnormalize else "")
+    label += agent.label_suffix
     if cfg_path.exists():
         agent, label = _with_residual(agent, label, cfg_path, env_id)
     return Loaded(

@@ -48,7 +48,13 @@ def wrap_residual(policy, residual: dict, env_id: str, nominal=None) -> Residual
         base = base_policy(env, residual["base"], residual["gains"])
     finally:
         env.close()
-    return ResidualAgent(base, policy, float(residual.get("scale", 1.0)), gate_of(residual), hold_of(residual))
+    return ResidualAgent(base, policy, *mix_of(residual))
+
+
+def mix_of(residual: dict) -> tuple[float, tuple[float, float] | None, int]:
+    """(scale, gate, hold) of a residual config section: how training and evaluation mix the
+    policy's output into the baseline's."""
+    return float(residual.get("scale", 1.0)), gate_of(residual), hold_of(residual)
 
 
 def hold_of(residual: dict) -> int:
@@ -186,15 +192,17 @@ class ResidualAgent:
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         a_base, _ = self.base.predict(observation, episode_start=episode_start)
-        res, _ = self.policy.predict(observation, state=state, episode_start=episode_start, deterministic=deterministic)
-        if self.hold > 1:
-            res = np.asarray(res, dtype=np.float32).reshape(len(np.atleast_2d(observation)), -1)
-            if len(self.count) != len(res):
-                self.count, self.held = np.zeros(len(res), dtype=np.int64), res.copy()
-            if episode_start is not None:
-                self.count[np.asarray(episode_start, dtype=bool).reshape(-1)] = 0
-            due = self.count % self.hold == 0
-            self.held[due] = res[due]
-            self.count += 1
-            res = self.held.copy()
-        return combine(a_base, res, scales(self.base, observation, self.scale, self.gate)), None
+        mix = scales(self.base, observation, self.scale, self.gate)
+        if self.hold == 1:
+            res, _ = self.policy.predict(observation, state, episode_start, deterministic)
+            return combine(a_base, res, mix), None
+        n = len(np.atleast_2d(observation))
+        if len(self.count) != n:
+            self.count, self.held = np.zeros(n, dtype=np.int64), np.zeros((n, 2), np.float32)
+        if episode_start is not None:
+            self.count[np.asarray(episode_start, dtype=bool).reshape(-1)] = 0
+        res, _ = self.policy.predict(observation, state, episode_start, deterministic)
+        due = self.count % self.hold == 0
+        self.held[due] = np.asarray(res, dtype=np.float32).reshape(n, -1)[due]
+        self.count += 1
+        return combine(a_base, self.held, mix), None

@@ -50,10 +50,9 @@ def make_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict | None = 
     sb3_env.seed(seed)  # sub-env i gets seed + i at the first reset
     venv = VecMonitor(sb3_env)  # episode returns/lengths for the logs and evaluate_policy
     if residual:
-        from .residual import gate_of, hold_of, residual_vec_env
+        from .residual import mix_of, residual_vec_env
 
-        sc = float(residual.get("scale", 1.0))
-        venv = residual_vec_env(venv, residual["base"], residual["gains"], sc, gate_of(residual), hold_of(residual))
+        venv = residual_vec_env(venv, residual["base"], residual["gains"], *mix_of(residual))
     return venv
 
 

@@ -11,8 +11,9 @@ from stable_baselines3 import PPO
 
 import evaluate
 import train
-from agents.asymmetric import AsymmetricActorCriticPolicy, MaskedFlatten, PadPrivileged, n_privileged
+from agents.asymmetric import AsymmetricActorCriticPolicy, MaskedFlatten, n_privileged
 from agents.config import ConfigError, validate
+from agents.loading import NormalizedModel
 
 
 def _model(n_priv: int = 3, obs_dim: int = 8):
@@ -56,7 +57,7 @@ def test_the_actor_ignores_the_privileged_entries_and_the_critic_reads_them(tmp_
     assert isinstance(back.policy, AsymmetricActorCriticPolicy) and back.policy.n_privileged == 3
     np.testing.assert_array_equal(back.predict(other, deterministic=True)[0], a1)
     # on an env without the privileged entries the zeros padded in give the same actions
-    pad = PadPrivileged(back, 3, 8)
+    pad = NormalizedModel(back)
     np.testing.assert_array_equal(pad.predict(obs[:, :5])[0], a1)
     np.testing.assert_array_equal(pad.predict(obs)[0], a1)  # full observations pass as they are
 
