@@ -38,7 +38,9 @@ ServoPneumatic-v0:
 
 ServoPneumaticForce-v0:
   n_envs: 64
-  total_timesteps: 8_000_000
+  # 24 M, not 8 M: on validation episodes ITAE falls 16-33 % from 8 M to 24 M and only then
+  # beats the stand-alone ppo_force in RMSE too (docs/controllers.md); 38 min a run, three sharing
+  total_timesteps: 24_000_000
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
   # the position task's config B with the kernel at 0.5 N (stick-slip of the seal holds the

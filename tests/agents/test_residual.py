@@ -216,7 +216,7 @@ def test_base_fingerprint_follows_the_baselines_behaviour_and_evaluate_warns(tmp
     assert fp == base_fingerprint("ServoPneumatic-v0", "cascade", g, n_steps=50)
     assert fp != base_fingerprint("ServoPneumatic-v0", "cascade", {**g, "omega_rad_s": 41.0}, n_steps=50)
     # a shipped residual policy whose recorded base behaviour differs is reported as stale
-    src = next(p for p in shipped_policies() if "residual" in p.name)
+    src = next(p for p in shipped_policies() if p.name == "ppo_residual_position")
     run = tmp_path / src.name
     shutil.copytree(src, run)
     cfg = yaml.safe_load((run / "config.yaml").read_text())
