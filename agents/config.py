@@ -97,13 +97,10 @@ def load_hyperparams_file(path: Path | str, algo: str, env_id: str) -> dict[str,
 
 def validate(hp: dict[str, Any], algo: str, where: str = "config") -> None:
     """Raise :class:`ConfigError` naming the field and its valid range/set."""
-    for key in ("n_envs", "total_timesteps"):
-        v = hp.get(key)
-        if not isinstance(v, int) or isinstance(v, bool) or v < 1:
+    for key, least in (("n_envs", 1), ("total_timesteps", 1), ("critic_burn_in", 0)):
+        v = hp.get(key, 0 if key == "critic_burn_in" else None)  # burn-in is optional
+        if not isinstance(v, int) or isinstance(v, bool) or v < least:
             raise ConfigError(f"{where}: {key} = {v!r}; {RUNNER_KEYS[key]}")
-    b = hp.get("critic_burn_in", 0)
-    if not isinstance(b, int) or isinstance(b, bool) or b < 0:
-        raise ConfigError(f"{where}: critic_burn_in = {b!r}; {RUNNER_KEYS['critic_burn_in']}")
     for key in ("normalize", "env_kwargs", "eval_env_kwargs", "policy_kwargs"):
         if key in hp and not isinstance(hp[key], dict):
             raise ConfigError(f"{where}: {key} must be a mapping, got {type(hp[key]).__name__}")

@@ -36,12 +36,12 @@ class NormalizedModel:
     """An SB3 model behind its (frozen) VecNormalize observation statistics."""
 
     def __init__(self, model, vecnormalize=None):
-        self.model, self.norm = model, vecnormalize
+        from .asymmetric import pad_privileged  # here, not per step: predict runs every control step
+
+        self.model, self.norm, self._pad = model, vecnormalize, pad_privileged
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        from .asymmetric import pad_privileged
-
-        obs = pad_privileged(self.model, observation)
+        obs = self._pad(self.model, observation)
         obs = obs if self.norm is None else self.norm.normalize_obs(obs)
         return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
 
@@ -49,6 +49,12 @@ class NormalizedModel:
     def label_suffix(self) -> str:
         """What the report adds to the model's label (an asymmetric critic's zero padding)."""
         return " (asymmetric critic)" if getattr(self.model.policy, "n_privileged", 0) else ""
+
+
+def _policy_label(algo: str, model_path: Path, agent: NormalizedModel, vecnormalize=None) -> str:
+    """The report's line for a loaded SB3 model (before any residual suffix)."""
+    norm = f" + {_shown(Path(vecnormalize))}" if vecnormalize else ""
+    return f"{algo.upper()} policy, {_shown(model_path)}{norm}{agent.label_suffix}"
 
 
 def _shown(path: Path) -> str:
@@ -129,7 +135,7 @@ def load_run(run: Path | str, which: str = "model") -> Loaded:
     norm_name = "vecnormalize.pkl" if which == "model" else "best_vecnormalize.pkl"
     _, model = _load_model(model_path, algo)
     agent = NormalizedModel(model, _load_norm(run / norm_name))
-    label = f"{algo.upper()} policy, {_shown(model_path)}{agent.label_suffix}"
+    label = _policy_label(algo, model_path, agent)
     agent, label = _with_residual(agent, label, cfg_path, env_id)
     return Loaded(run.name, env_id, agent, "policy", label, cfg_path)
 
@@ -179,8 +185,7 @@ def load_checkpoint(
     if not cfg_path.exists():
         _check_obs(model, norm, env_id, path)
     agent = NormalizedModel(model, norm)
-    label = f"{algo.upper()} policy, {_shown(path)}" + (f" + {_shown(Path(vecnormalize))}" if vecnormalize else "")
-    label += agent.label_suffix
+    label = _policy_label(algo, path, agent, vecnormalize)
     if cfg_path.exists():
         agent, label = _with_residual(agent, label, cfg_path, env_id)
     return Loaded(

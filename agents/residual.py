@@ -188,7 +188,7 @@ class ResidualAgent:
 
     def __init__(self, base_agent, policy_agent, scale: float, gate: tuple[float, float] | None = None, hold: int = 1):
         self.base, self.policy, self.scale, self.gate = base_agent, policy_agent, float(scale), gate
-        self.hold, self.count, self.held = int(hold), np.zeros(0, dtype=np.int64), np.zeros((0, 2), np.float32)
+        self.hold, self.count, self.held = int(hold), np.zeros(0, dtype=np.int64), np.zeros((0, 0), np.float32)
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         a_base, _ = self.base.predict(observation, episode_start=episode_start)
@@ -197,12 +197,13 @@ class ResidualAgent:
             res, _ = self.policy.predict(observation, state, episode_start, deterministic)
             return combine(a_base, res, mix), None
         n = len(np.atleast_2d(observation))
-        if len(self.count) != n:
-            self.count, self.held = np.zeros(n, dtype=np.int64), np.zeros((n, 2), np.float32)
+        res, _ = self.policy.predict(observation, state, episode_start, deterministic)
+        res = np.asarray(res, dtype=np.float32).reshape(n, -1)
+        if self.held.shape != res.shape:  # a new batch size: every env starts a hold
+            self.count, self.held = np.zeros(n, dtype=np.int64), np.zeros_like(res)
         if episode_start is not None:
             self.count[np.asarray(episode_start, dtype=bool).reshape(-1)] = 0
-        res, _ = self.policy.predict(observation, state, episode_start, deterministic)
         due = self.count % self.hold == 0
-        self.held[due] = np.asarray(res, dtype=np.float32).reshape(n, -1)[due]
+        self.held[due] = res[due]
         self.count += 1
         return combine(a_base, self.held, mix), None
