@@ -22,7 +22,7 @@ repos:
         types_or: [python, pyi]
       - id: doctables
         name: generated docs tables are current
-        entry: python -m pneumatic_gym.doctables --check
+        entry: python -m tools.doctables --check
         language: system
         pass_filenames: false
         files: ^(pneumatic_gym/|docs/)

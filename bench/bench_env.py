@@ -5,7 +5,7 @@ over one control step), the single env through ``gym.make`` (all wrappers), the 
 (``.unwrapped``), and the batched env (``make_vec``) at N envs. Prints steps/s and the
 Python overhead per step (env time minus kernel time).
 
-    PYTHONPATH=. python bench/bench_env.py [--steps 20000] [--num-envs 256] [--task position]
+    python -m bench.bench_env [--steps 20000] [--num-envs 256] [--task position]
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 as a ratio to the default model measured in the same run (1 ms intervals, h = 100 us, a 2 Hz
 current sine through the dead band and saturation; best of repeats, interleaved).
 
-    PYTHONPATH=. python bench/bench_options.py [--seconds 2] [--repeats 5]
+    python -m bench.bench_options [--seconds 2] [--repeats 5]
 """
 
 from __future__ import annotations

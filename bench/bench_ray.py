@@ -9,8 +9,8 @@ are timed apart and not counted, so the table compares steady-state throughput. 
 task's round trip, and per trial (wall time of the 1-worker sweep minus the trials' own time
 measured in the worker, per trial).
 
-    PYTHONPATH=. python bench/bench_ray.py --quick        # ~3 min: 2 controllers x 4x4 cells x 1 s, 4 seeds x 32k steps
-    PYTHONPATH=. python bench/bench_ray.py [--out results/bench]
+    python -m bench.bench_ray --quick        # ~3 min: 2 controllers x 4x4 cells x 1 s, 4 seeds x 32k steps
+    python -m bench.bench_ray [--out results/bench]
 
 Markdown to stdout; JSON to ``<out>/bench_ray.json``; figure ``<out>/bench_ray.png``.
 """
@@ -48,16 +48,18 @@ def _warm(_):
     the timings then compare steady-state throughput; the start-up is reported apart."""
     import stable_baselines3  # noqa: F401
 
-    import train  # noqa: F401
-    from agents import robustness_map as R
+    from pneumatic_gym.benchmark import robustness_map as R
+    from pneumatic_gym.rl import train  # noqa: F401
+    from pneumatic_gym.rl.loading import load_agent
 
-    R._agent({"spec": "cascade", "env_id": "ServoPneumatic-v0"})
+    R._agent({"spec": "cascade", "env_id": "ServoPneumatic-v0"}, load_agent)
     R.references("ServoPneumatic-v0", 1)
     return os.getpid()
 
 
 def robustness_map(engine, quick: bool) -> tuple[float, int]:
-    from agents import robustness_map as R
+    from pneumatic_gym.benchmark import robustness_map as R
+    from pneumatic_gym.rl.loading import load_agent
 
     n, steps = (4, 1000) if quick else (6, 2000)
     nominal = R.nominal_params("ServoPneumatic-v0")
@@ -67,14 +69,14 @@ def robustness_map(engine, quick: bool) -> tuple[float, int]:
         for a in ("pid", "cascade")
     ]
     t0 = time.perf_counter()
-    res = R.run_map(agents, "ServoPneumatic-v0", axes, engine, n_per_kind=1, n_steps=steps)
+    res = R.run_map(agents, "ServoPneumatic-v0", axes, engine, n_per_kind=1, n_steps=steps, loader=load_agent)
     assert not res["errors"], res["errors"]
     return time.perf_counter() - t0, res["n_cells"]
 
 
 def seed_sweep(workers: int | None, quick: bool, root: Path, tag: str) -> tuple[float, float, int]:
     """(wall s, sum of the trials' own s, trials) of train.py --seeds 0..3 [--ray --workers w]."""
-    import train
+    from pneumatic_gym.rl import train
 
     cfg = root / "configs"
     cfg.mkdir(exist_ok=True)
@@ -115,7 +117,7 @@ def main(argv=None) -> dict:
     args = ap.parse_args(argv)
     import ray
 
-    from agents.ray_backend import Engine, init_ray
+    from pneumatic_gym.ray_backend import Engine, init_ray
 
     load0 = os.getloadavg()
     res: dict = {
@@ -186,9 +188,9 @@ def markdown(res: dict) -> str:
 
 
 def figure(res: dict, path: Path) -> None:
-    from agents.plots import _plt
+    from pneumatic_gym.benchmark.plots import pyplot
 
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 3.2))
     jobs = [("robustness map", res["map"]), ("seed sweep", res["sweep"])]
     labels = ["in-process", "Ray, 1 worker", "Ray, 2 workers"]

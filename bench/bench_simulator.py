@@ -13,7 +13,7 @@ One run measures, on the same machine state (full ``paper`` model, 1 ms control 
   * import + first simulation with a warm numba cache, in a fresh subprocess.
 Markdown to stdout, JSON to ``--out`` (default results/bench).
 
-    PYTHONPATH=. python bench/bench_simulator.py [--quick] [--out results/bench]
+    python -m bench.bench_simulator [--quick] [--out results/bench]
 """
 
 from __future__ import annotations
@@ -28,10 +28,10 @@ import time
 from pathlib import Path
 
 import numpy as np
-from pymodel import check_against_kernel  # bench/ is the script folder: its modules import directly
-from scipy_baseline import run_scenario
 
 import pneumatic_gym as pg
+from bench.pymodel import check_against_kernel
+from bench.scipy_baseline import run_scenario
 from pneumatic_gym import layout as L
 from pneumatic_gym.integrator import advance, advance_batch
 from pneumatic_gym.params import pack_batch

@@ -1,11 +1,11 @@
 """Compare two result files (JSON) number by number: the check that a refactor changed nothing.
 
-    python bench/compare_results.py BEFORE.json AFTER.json [--ignore created,notes]
+    python -m bench.compare_results BEFORE.json AFTER.json [--ignore created,notes]
 
 Every number must be bit-identical (NaN equals NaN); strings under the ignored keys (time
 stamps, prose) may differ. Exit status 0 when identical, 1 otherwise (the first differences
 are printed). Used on ``summary.json`` of ``evaluate.py`` and ``table.json`` of
-``python -m experiments.reproduce_paper``; see docs/reliability.md.
+``python -m pneumatic_gym.paper``; see docs/reliability.md.
 """
 
 from __future__ import annotations

@@ -14,9 +14,9 @@ from __future__ import annotations
 import bisect
 
 import numpy as np
-from pymodel import PyModel
 from scipy.integrate import solve_ivp
 
+from bench.pymodel import PyModel
 from pneumatic_gym import layout as L
 
 # state scales for the absolute tolerance: atol = rtol * scale

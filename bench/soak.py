@@ -3,7 +3,7 @@
 Counts failures: integrator faults (terminated episodes), non-finite observations,
 non-positive pressures, and the rod outside its stroke. The goal is zero. Not a test.
 
-    python bench/soak.py --steps 10000000 --num-envs 256 [--widen 1.5] [--out results/soak]
+    python -m bench.soak --steps 10000000 --num-envs 256 [--widen 1.5] [--out results/soak]
 
 ``--widen k`` stretches every scale range ``*U(a,b)`` of the randomization to
 ``*U(a/k, b*k)`` to probe beyond the training distribution.

@@ -36,7 +36,7 @@ import numpy as np
 from numba import prange
 
 from . import layout as L
-from ._jit import njit, njit_inline, njit_parallel, to_fixed_tuple
+from .jit import njit, njit_inline, njit_parallel, to_fixed_tuple
 from .physics.model import line_emission, model_constants, rhs_fast
 from .physics.orifice import gas_constants
 from .physics.pipe import delay

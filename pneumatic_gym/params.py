@@ -6,7 +6,7 @@ without a numerical fault (tests/test_range_edges.py); edges that could not were
 bore <= 0.3 m, dead volumes >= 1e-8 m^3, F_c >= 0.05 N, laminar_pressure_ratio <= 0.9999.
 :meth:`ActuatorParams.paper` loads the calibrated preset from ``data/paper_preset.json``, where every value records whether it is *sourced*
 (datasheet, paper or physics), *derived* (follows from the paper's results) or
-*calibrated* (fitted by ``experiments/calibrate.py`` inside the ranges of docs/model.md#parameter-ranges).
+*calibrated* (fitted by ``studies/calibrate.py`` inside the ranges of docs/model.md#parameter-ranges).
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ import numpy as np
 from . import layout as L
 from .integrator import DEFAULT_DT_S, advance
 from .params import ActuatorParams
-from .state import _check_range, empty_history, initial_state
+from .state import check_range, empty_history, initial_state
 
 Currents = tuple | Callable[[float], tuple]
 Force = float | Callable[[float], float]
@@ -126,9 +126,9 @@ def simulate(
     if not isinstance(params, ActuatorParams):
         raise TypeError(f"params must be ActuatorParams, got {type(params).__name__}")
     dt = DEFAULT_DT_S if dt_s is None else dt_s
-    _check_range("dt_s", dt, 1e-9, 1e-3, "s")
-    _check_range("sample_dt_s", sample_dt_s, dt, 1.0, "s")
-    _check_range("duration_s", duration_s, 0.0, 1e5, "s")
+    check_range("dt_s", dt, 1e-9, 1e-3, "s")
+    check_range("sample_dt_s", sample_dt_s, dt, 1.0, "s")
+    check_range("duration_s", duration_s, 0.0, 1e5, "s")
     n_sub = int(round(sample_dt_s / dt))
     if abs(n_sub * dt - sample_dt_s) > 1e-9 * sample_dt_s:
         raise ValueError(f"sample_dt_s = {sample_dt_s:g} must be a whole multiple of dt_s = {dt:g}")

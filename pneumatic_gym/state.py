@@ -27,16 +27,16 @@ def initial_state(
     coil and effective currents start at 0 A (no current before t = 0).
     """
     half = 0.5 * params.stroke_m
-    _check_range("x0_m", x0_m, -half, half, "m")
+    check_range("x0_m", x0_m, -half, half, "m")
     p1 = params.ambient_pressure_pa if p1_pa is None else p1_pa
     p2 = params.ambient_pressure_pa if p2_pa is None else p2_pa
     t1 = params.ambient_temperature_k if t1_k is None else t1_k
     t2 = params.ambient_temperature_k if t2_k is None else t2_k
     for name, val in (("p1_pa", p1), ("p2_pa", p2)):
-        _check_range(name, val, 1.0, 1e8, "Pa")
+        check_range(name, val, 1.0, 1e8, "Pa")
     for name, val in (("t1_k", t1), ("t2_k", t2)):
-        _check_range(name, val, 1.0, 2000.0, "K")
-    _check_range("v0_m_per_s", v0_m_per_s, -100.0, 100.0, "m/s")
+        check_range(name, val, 1.0, 2000.0, "K")
+    check_range("v0_m_per_s", v0_m_per_s, -100.0, 100.0, "m/s")
     s = np.zeros(L.NS)
     s[L.X] = x0_m
     s[L.V] = v0_m_per_s
@@ -79,7 +79,8 @@ def chamber_masses_kg(params: ActuatorParams, state: np.ndarray) -> tuple[np.nda
     return state[..., L.P1] * v1 / (r * state[..., L.T1]), state[..., L.P2] * v2 / (r * state[..., L.T2])
 
 
-def _check_range(name: str, val: float, lo: float, hi: float, unit: str) -> None:
+def check_range(name: str, val: float, lo: float, hi: float, unit: str) -> None:
+    """Raise TypeError/ValueError naming ``name``, its valid range [lo, hi] and ``unit`` unless ``val`` is a finite real in it."""
     if not isinstance(val, (int, float, np.floating, np.integer)) or isinstance(val, bool):
         raise TypeError(f"{name} must be a real number, got {type(val).__name__}")
     if not math.isfinite(val) or val < lo or val > hi:

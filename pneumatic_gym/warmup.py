@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from . import _jit
+from . import jit
 from . import layout as L
 from .integrator import advance, advance_batch
 from .params import ActuatorParams
@@ -48,7 +48,7 @@ def warmup() -> dict:
     log.info(
         "pneumatic_gym: numba kernels ready in %.1f s (cache %s)",
         _STATUS["seconds"],
-        _jit.CACHE_DIR if _jit.CACHING else "off",
+        jit.CACHE_DIR if jit.CACHING else "off",
     )
     return jit_status()
 
@@ -56,8 +56,8 @@ def warmup() -> dict:
 def jit_status() -> dict:
     """{"caching", "cache_dir", "jit_disabled", "warmup_s"}: where compiled kernels live."""
     return {
-        "caching": _jit.CACHING,
-        "cache_dir": str(_jit.CACHE_DIR) if _jit.CACHE_DIR else None,
-        "jit_disabled": _jit.JIT_DISABLED,
+        "caching": jit.CACHING,
+        "cache_dir": str(jit.CACHE_DIR) if jit.CACHE_DIR else None,
+        "jit_disabled": jit.JIT_DISABLED,
         "warmup_s": _STATUS.get("seconds"),
     }

@@ -6,11 +6,11 @@ from dataclasses import fields
 
 import numpy as np
 
-from agents import metrics as M
-from agents.benchmark import TABLE_COLS
-from agents.suite import _HARD_LOW
 from bench.soak import SCALED
 from pneumatic_gym import ActuatorParams
+from pneumatic_gym.benchmark import metrics as M
+from pneumatic_gym.benchmark.scoring import TABLE_COLS
+from pneumatic_gym.benchmark.suite import _HARD_LOW
 from pneumatic_gym.envs import ENV_IDS, env_id_of, task_of
 from pneumatic_gym.envs import randomization as R
 

@@ -6,14 +6,14 @@ from pathlib import Path
 
 import yaml
 
-from pneumatic_gym.doctables import DOCS, main
+from tools.doctables import DOCS, main
 
 ROOT = Path(__file__).parents[1]
 INSTALL = 'python3 -m venv .venv && . .venv/bin/activate && pip install -c constraints.txt -e ".[all]"'
 
 
 def test_generated_blocks_are_current():
-    assert main(["--check"]) == 0, "regenerate with: python -m pneumatic_gym.doctables"
+    assert main(["--check"]) == 0, "regenerate with: python -m tools.doctables"
 
 
 def test_every_page_is_in_the_nav():

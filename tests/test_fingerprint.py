@@ -73,12 +73,12 @@ def test_shipped_gains_and_policies_were_fitted_on_this_simulator():
 
     import yaml
 
-    from agents.provenance import FINGERPRINT_KEY
+    from pneumatic_gym.provenance import FINGERPRINT_KEY
 
     repo = PKG.parent
     now = behaviour_fingerprint()
     recorded = {}
-    for gains in sorted((repo / "agents/gains").glob("*.json")):
+    for gains in sorted((repo / "pneumatic_gym/control/gains").glob("*.json")):
         for env_id, entry in json.loads(gains.read_text()).items():
             recorded[f"{gains.name}:{env_id}"] = entry[FINGERPRINT_KEY]
     for cfg in sorted((repo / "agents/policies").glob("*/config.yaml")):

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 import pneumatic_gym as pg
-from pneumatic_gym import _jit
+from pneumatic_gym import jit
 
 ROOT = Path(__file__).parents[1]
 
@@ -15,19 +15,19 @@ ROOT = Path(__file__).parents[1]
 def test_jit_status_reports_cache():
     st = pg.warmup()
     assert st["warmup_s"] is not None and st["warmup_s"] >= 0.0
-    assert st["caching"] is _jit.CACHING
-    if _jit.CACHING:  # the compiled kernels landed in the reported folder
+    assert st["caching"] is jit.CACHING
+    if jit.CACHING:  # the compiled kernels landed in the reported folder
         assert any(Path(st["cache_dir"]).rglob("*.nbi")), st["cache_dir"]
 
 
 def test_no_writable_folder_means_no_cache(monkeypatch):
-    monkeypatch.setattr(_jit, "_writable", lambda path: False)
-    assert _jit._choose_cache_dir() is None
+    monkeypatch.setattr(jit, "_writable", lambda path: False)
+    assert jit._choose_cache_dir() is None
 
 
 def test_cache_in_a_folder_named_by_the_sources(tmp_path, monkeypatch):
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
-    assert _jit._choose_cache_dir() == tmp_path / "pneumatic_gym" / _jit.FINGERPRINT
+    assert jit._choose_cache_dir() == tmp_path / "pneumatic_gym" / jit.FINGERPRINT
 
 
 def test_runs_with_caching_off():

@@ -7,7 +7,7 @@ import pytest
 
 from pneumatic_gym import PARAMETER_TABLE, ActuatorParams
 from pneumatic_gym import layout as L
-from pneumatic_gym.doctables import DOCS, block, parameter_table_markdown
+from tools.doctables import DOCS, block, parameter_table_markdown
 
 
 @pytest.mark.parametrize(
@@ -102,4 +102,4 @@ def test_every_field_has_si_unit_documented():
 
 def test_docs_parameter_table_matches_code():
     page = (DOCS / "parameters.md").read_text()
-    assert block(page, "params") == parameter_table_markdown(), "regenerate with: python -m pneumatic_gym.doctables"
+    assert block(page, "params") == parameter_table_markdown(), "regenerate with: python -m tools.doctables"

@@ -11,9 +11,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-import evaluate
-import train
-from agents.config import SMOKE_HYPERPARAMS, SMOKE_TRAIN_ARGS
+from pneumatic_gym.cli import evaluate
+from pneumatic_gym.rl import train
+from pneumatic_gym.rl.config import SMOKE_HYPERPARAMS, SMOKE_TRAIN_ARGS
 
 REPO = Path(__file__).resolve().parent.parent
 TINY = SMOKE_HYPERPARAMS
@@ -173,8 +173,8 @@ def test_killed_run_resumes_from_checkpoint(tmp_path):
 
 @pytest.mark.parametrize("env_id", ["ServoPneumatic-v0", "ServoPneumaticForce-v0"])
 def test_evaluate_without_agents_uses_the_shipped_policies_of_the_task(tmp_path, env_id):
-    from agents.baselines import available
-    from agents.loading import shipped_policies
+    from pneumatic_gym.control.baselines import available
+    from pneumatic_gym.rl.loading import shipped_policies
 
     out = tmp_path / "bench"
     argv = [

@@ -1,5 +1,5 @@
-"""The ecosystem's own tools over the package: rl_zoo3 with configs/zoo/, Minari's DataCollector
-and the controller export (agents/minari_export.py). Skipped where the extras are not installed."""
+"""The ecosystem's own tools over the package: rl_zoo3 with pneumatic_gym/rl/configs/zoo/, Minari's DataCollector
+and the controller export (pneumatic_gym/rl/minari_export.py). Skipped where the extras are not installed."""
 
 import importlib.util
 import subprocess
@@ -17,7 +17,7 @@ REPO = Path(__file__).resolve().parent.parent
 def test_zoo_config_has_a_section_per_registered_id_in_the_zoo_spelling():
     from pneumatic_gym.envs import ENV_IDS
 
-    zoo = yaml.safe_load((REPO / "configs/zoo/ppo.yml").read_text())
+    zoo = yaml.safe_load((REPO / "pneumatic_gym/rl/configs/zoo/ppo.yml").read_text())
     assert set(zoo) == set(ENV_IDS)
     for hp in zoo.values():
         assert isinstance(hp["n_timesteps"], int) and "total_timesteps" not in hp and "eval_env_kwargs" not in hp
@@ -38,7 +38,7 @@ def test_rl_zoo3_trains_with_the_zoo_config(tmp_path):
         "--gym-packages",
         "pneumatic_gym",
         "-conf",
-        str(REPO / "configs/zoo/ppo.yml"),
+        str(REPO / "pneumatic_gym/rl/configs/zoo/ppo.yml"),
         "-n",
         "64",
         "--hyperparams",
@@ -95,7 +95,7 @@ def test_data_collector_records_infos_and_reloads(minari_home, env_id):
 def test_export_of_a_benchmark_controller_names_plant_and_controller(minari_home):
     import json
 
-    from agents.minari_export import main
+    from pneumatic_gym.rl.minari_export import main
 
     ds = main(["--controller", "pid", "--episodes", "2", "--max-episode-steps", "15"])
     assert ds.total_episodes == 2 and ds.total_steps == 30

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import layout as L
-from .._jit import njit
+from ..jit import njit
 
 # Index sets of the env arrays. Each is a tuple of names (the documentation and the source of
 # the constants, which numba reads as compile-time integers); the prefix names the array.

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import warnings
 
-from .._jit import njit
+from ..jit import njit
 
 
 @njit

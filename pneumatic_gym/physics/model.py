@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 
 from .. import layout as L
-from .._jit import njit, to_fixed_tuple
+from ..jit import njit, to_fixed_tuple
 from .chamber import chamber_rates, heat_flow, volumes
 from .friction import lugre_slope
 from .orifice import ISO_RHO0, ISO_T0, iso_constants, iso_flow_k, orifice_flow_k

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 
-from .._jit import njit
+from ..jit import njit
 
 RE_LAMINAR = 2300.0
 RE_TURBULENT = 4000.0

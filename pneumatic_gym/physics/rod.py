@@ -8,7 +8,7 @@ leave; impacts are inelastic (the integrator zeroes the inward velocity).
 
 from __future__ import annotations
 
-from .._jit import njit
+from ..jit import njit
 
 
 @njit

@@ -28,7 +28,7 @@ import math
 
 import numpy as np
 
-from .._jit import njit
+from ..jit import njit
 from .pipe import resistance_k
 
 

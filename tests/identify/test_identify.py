@@ -276,8 +276,8 @@ def test_cli_synth_identify_then_train_uses_the_fitted_nominal(tmp_path):
 
     import yaml
 
-    import train
-    from agents.training import make_vec_env
+    from pneumatic_gym.rl import train
+    from pneumatic_gym.rl.training import make_vec_env
 
     cfg_dir = tmp_path / "configs"
     cfg_dir.mkdir()

@@ -10,8 +10,8 @@ import pytest
 
 import pneumatic_gym as pg
 from pneumatic_gym import layout as L
-from pneumatic_gym._jit import JIT_DISABLED
 from pneumatic_gym.integrator import advance
+from pneumatic_gym.jit import JIT_DISABLED
 from pneumatic_gym.physics.pipe import pipe_constants
 from pneumatic_gym.physics.tube import air_mass_kg, chamber_end, half_resistance_k, line_constants
 from pneumatic_gym.state import chamber_masses_kg, empty_history, initial_state

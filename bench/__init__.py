@@ -1,0 +1,1 @@
+"""Benchmarks of speed and cost (not tests): ``python -m bench.NAME --help``; figures in docs/performance.md."""

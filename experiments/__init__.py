@@ -1,1 +1,0 @@
-"""The paper's simulations (a)-(l): figure extraction, calibration and reproduction scripts."""

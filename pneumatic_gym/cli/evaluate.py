@@ -1,0 +1,358 @@
+"""Benchmark agents on the fixed suite against the classical baselines.
+
+    python evaluate.py                                  # every tuned baseline + the shipped position policy
+    python evaluate.py --env-id ServoPneumaticForce-v0  # the same for the force task
+    python evaluate.py runs/ppo_pos                     # a run folder (model + normalizer) vs the PID
+    python evaluate.py --agents runs/ppo_pos/checkpoints/last.zip,cascade --out results/cmp
+    python evaluate.py --agents my_sb3.zip --env-id ServoPneumatic-v0 --vecnormalize my_vecnormalize.pkl
+    python evaluate.py --grid load_mass_kg=0:5:11 --grid coulomb_friction_n=x0.5:x3:6 --agents pid,cascade --ray
+    python evaluate.py --nominal-params runs/ident/params.json --agents runs/ident_ppo,cascade   # on an identified plant
+
+The suite (pneumatic_gym/benchmark/suite.py): each reference kind of the env's generator, seeded and held
+out, crossed with the nominal plant, the two corners of the randomization box and random
+held-out plants (around the paper preset, or the plant of --nominal-params). The PID always runs (first): every score is also reported as a ratio to
+its score on the same scenario, and to the strongest classical baseline's (the baseline
+with the lowest mean ITAE). Writes report.md, summary.json, scenarios.{json,csv} and PNG
+figures to --out; prints the headline, per-plant and per-kind tables. With --grid it writes a
+robustness map instead (pneumatic_gym/benchmark/robustness_map.py): every agent on every cell of a grid over one
+or two plant parameters, in parallel with --ray.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from pneumatic_gym import cli
+from pneumatic_gym.control.baselines import GAINS_DIR
+
+DEFAULT_ENV_ID = "ServoPneumatic-v0"
+
+
+@dataclass
+class Args:
+    """Benchmark agents (classical baselines, run folders, checkpoints, SB3 zips) on the fixed suite."""
+
+    agents: str | None = None
+    """comma-separated: baseline names (pid, cascade, ...), run/policy folders, model .zip files (default: every baseline tuned for the task + the shipped policies of the --env-id task); the PID always runs"""
+    env_id: str | None = None
+    """task: ServoPneumatic-v0 or ServoPneumaticForce-v0 (default: the agents' env id, else ServoPneumatic-v0); required for a .zip trained outside train.py"""
+    out: str = "results/benchmark"
+    """output folder for report.md, summary.json, CSV/JSON and figures"""
+    n_per_kind: int = 2
+    """references per kind (suite default 2; other values make a different suite)"""
+    n_random_plants: int = 2
+    """held-out random plants besides nominal, hard and light (suite default 2)"""
+    n_steps: int | None = None
+    """control steps per scenario (default: the registered episode length)"""
+    gains_dir: str = str(GAINS_DIR)
+    """folder of the baselines' tuned gains, <name>.json (written by python -m pneumatic_gym.control.tune)"""
+    vecnormalize: str | None = None
+    """VecNormalize pickle of the one .zip in --agents (for a model trained outside train.py)"""
+    figures: bool = True
+    """write PNG figures"""
+    progress_bar: bool = True
+    """show a progress bar"""
+    grid: tuple[str, ...] = ()
+    """robustness map axis over an ActuatorParams field: field=a:b:n (SI) or field=xA:xB:n (multiples of the nominal); one or two axes; writes robustness.{json,csv} and heatmaps instead of the suite report"""
+    ray: bool = False
+    """evaluate the robustness map's cells as Ray tasks on an embedded local Ray instance (pip install pneumatic_gym[ray])"""
+    address: str | None = None
+    """Ray cluster for the robustness map (auto, or HEAD:6379 of ray start --head); implies --ray"""
+    workers: int | None = None
+    """CPUs of the local Ray instance (default: all cores)"""
+    nominal_params: str | None = None
+    """ActuatorParams JSON (e.g. DIR/params.json of python -m pneumatic_gym.identify) as the suite's nominal plant: every plant of the suite is built around it and the baselines take it as their model (a residual policy's baseline keeps the nominal it was trained around); warns for gains and policies tuned on another nominal (default: the paper preset)"""
+
+    def __post_init__(self):
+        from pneumatic_gym.envs import ENV_IDS
+
+        if len(self.grid) > 2:
+            raise ValueError(f"--grid given {len(self.grid)} times: a robustness map has one or two axes")
+        if (self.ray or self.address or self.workers) and not self.grid:
+            raise ValueError("--ray, --address and --workers parallelize a robustness map: add --grid field=a:b:n")
+        if self.workers is not None and self.workers < 1:
+            raise ValueError(f"--workers = {self.workers}: must be >= 1")
+        if self.nominal_params is not None and self.grid:
+            raise ValueError(
+                "--nominal-params and --grid: the robustness map is built around the paper preset; leave one out"
+            )
+
+        if self.env_id is not None and self.env_id not in ENV_IDS:
+            raise ValueError(f"--env-id {self.env_id!r}: valid {list(ENV_IDS)}")
+        if self.n_per_kind < 1 or self.n_random_plants < 0:
+            raise ValueError(
+                f"--n-per-kind >= 1 and --n-random-plants >= 0 required, got {self.n_per_kind}, {self.n_random_plants}"
+            )
+        if self.n_steps is not None and self.n_steps < 2:
+            raise ValueError(f"--n-steps = {self.n_steps}: must be >= 2")
+
+
+def stale_notes(env_id: str, gains_dir: str | Path, baselines: list[str], policies: list) -> list[str]:
+    """Warnings for gains or models fitted on another simulator behaviour than the current one:
+    every baseline's gains entry of ``env_id`` and every policy's config.yaml (``Loaded``)."""
+    import yaml
+
+    from pneumatic_gym.control.baselines import get
+    from pneumatic_gym.provenance import FINGERPRINT_KEY, simulator_fingerprint
+
+    now, out = simulator_fingerprint(), []
+    for name in baselines:
+        b = get(name)
+        fp = b.entry(env_id, gains_dir).get(FINGERPRINT_KEY)
+        if fp != now:
+            out.append(
+                f"{name} gains in {b.gains_path(gains_dir)} were tuned on simulator {fp}, now {now}: "
+                f"re-run python -m pneumatic_gym.control.tune --controller {name}"
+            )
+    for p in policies:
+        if p.config is None:
+            out.append(f"{p.name}: no config.yaml beside the model, so its simulator fingerprint is unknown")
+            continue
+        cfg = yaml.safe_load(p.config.read_text()) or {}
+        fp = cfg.get(FINGERPRINT_KEY)
+        if fp != now:
+            out.append(f"{p.name} ({p.config.parent}) was trained on simulator {fp}, now {now}")
+        res = (cfg.get("hyperparams") or {}).get("residual")
+        if res:  # the baseline under a residual policy must still act as it did in training
+            from pneumatic_gym.rl.residual import base_fingerprint
+
+            was, base_now = res.get("base_fingerprint"), base_fingerprint(p.env_id, res["base"], res["gains"])
+            if was != base_now:
+                out.append(
+                    f"{p.name}: its base controller {res['base']} now acts differently (behaviour "
+                    f"{base_now}, trained on {was}): retrain it or restore the baseline's code"
+                )
+    return out
+
+
+def plant_notes(
+    env_id: str, gains_dir: str | Path, baselines: list[str], policies: list, nominal, source: str
+) -> list[str]:
+    """Warnings for gains and policies tuned around another nominal plant than the suite's
+    (``nominal``, named ``source``): each baseline's gains entry (``training_set.env_kwargs``) and
+    each policy's config.yaml (``hyperparams.env_kwargs``) record the nominal they were fitted on
+    (none recorded: the paper preset). Also notes a policy trained with other randomization
+    ranges than the suite's (the default ones)."""
+    import yaml
+
+    from pneumatic_gym.control.baselines import get
+    from pneumatic_gym.envs.randomization import RandomizationRanges, ranges_from_dict
+    from pneumatic_gym.provenance import describe_nominal, nominal_of, same_nominal
+
+    out = []
+    for name in baselines:
+        b = get(name)
+        tuned = nominal_of((b.entry(env_id, gains_dir).get("training_set") or {}).get("env_kwargs"))
+        if not same_nominal(tuned, nominal):
+            out.append(
+                f"{name} gains ({b.gains_path(gains_dir)}) were tuned on plants around {describe_nominal(tuned)}, "
+                f"the suite is built around {describe_nominal(nominal, source)}: the {name} runs with that plant "
+                "as its model but with gains tuned for another one"
+            )
+    for p in policies:
+        if p.config is None:
+            continue  # stale_notes says the provenance is unknown
+        hp = (yaml.safe_load(p.config.read_text()) or {}).get("hyperparams") or {}
+        kw = hp.get("env_kwargs") or {}
+        trained = nominal_of(kw)
+        if not same_nominal(trained, nominal):
+            out.append(
+                f"{p.name} was trained on plants around {describe_nominal(trained)}, the suite is built around "
+                f"{describe_nominal(nominal, source)}: retrain it with train.py --nominal-params for this plant"
+            )
+        if kw.get("ranges") is not None and ranges_from_dict(kw["ranges"], str(p.config)) != RandomizationRanges():
+            out.append(
+                f"{p.name} was trained with its own randomization ranges (config env_kwargs.ranges); the suite's "
+                "hard, light and random plants come from the default ranges"
+            )
+    return out
+
+
+def _split_specs(args: Args) -> tuple[list[str], list[str]]:
+    """(baseline names, policy specs) of --agents, in the given order."""
+    from pneumatic_gym.control.baselines import BASELINES
+
+    specs = [s.strip() for s in (args.agents or "").split(",") if s.strip()]
+    return [s for s in specs if s in BASELINES], [s for s in specs if s not in BASELINES]
+
+
+def _load_policies(args: Args, specs: list[str], notes: list[str]) -> list:
+    from pneumatic_gym.rl.loading import load_agent
+
+    zips = [s for s in specs if Path(s).suffix == ".zip"]
+    if args.vecnormalize is not None and len(zips) != 1:
+        raise ValueError(f"--vecnormalize is the normalizer of one .zip in --agents; got {len(zips)} .zip files")
+    loaded = [load_agent(s, args.env_id, vecnormalize=args.vecnormalize if s in zips else None) for s in specs]
+    for p in loaded:
+        if p.config is None and getattr(p.agent, "norm", None) is None:
+            notes.append(f"{p.name}: no VecNormalize statistics (--vecnormalize): it sees raw observations")
+    return loaded
+
+
+def _select(args: Args, notes: list[str]) -> tuple[str, list[str], list]:
+    """(env id, baseline names with the PID first, loaded policies) from the arguments (a
+    residual policy's baseline is built for the nominal its run was trained around)."""
+    from pneumatic_gym.control.baselines import available
+    from pneumatic_gym.rl.loading import load_agent, shipped_policies
+
+    baselines, specs = _split_specs(args)
+    if args.agents:
+        policies = _load_policies(args, specs, notes)
+    else:  # the shipped policies of the requested task and every tuned baseline
+        env_id = args.env_id or DEFAULT_ENV_ID
+        shipped = shipped_policies()
+        policies = [p for p in (load_agent(str(s)) for s in shipped) if p.env_id == env_id]
+        if not policies:
+            where = "" if not shipped else f" for {env_id}"
+            notes.append(f"no policy{where} is shipped in agents/policies/: benchmarking the baselines alone")
+        baselines = [b.name for b in available(env_id, args.gains_dir)]
+    env_ids = {p.env_id for p in policies}
+    if args.env_id:
+        bad = [p.name for p in policies if p.env_id != args.env_id]
+        if bad:
+            raise ValueError(f"{bad} were trained on another task than --env-id {args.env_id}")
+        env_id = args.env_id
+    elif len(env_ids) > 1:
+        raise ValueError(f"agents of different tasks {sorted(env_ids)}; evaluate them separately")
+    else:
+        env_id = env_ids.pop() if env_ids else DEFAULT_ENV_ID
+    baselines = ["pid"] + [b for b in dict.fromkeys(baselines) if b != "pid"]
+    return env_id, baselines, policies
+
+
+def _policy_specs(args: Args, env_id: str) -> list[str]:
+    """What a worker process loads each policy from: the --agents entries, else the shipped
+    folders; absolute, so a worker with another working directory finds them."""
+    from pneumatic_gym.rl.loading import load_agent, shipped_policies
+
+    specs = (
+        _split_specs(args)[1]
+        if args.agents
+        else [str(s) for s in shipped_policies() if load_agent(str(s)).env_id == env_id]
+    )
+    return [str(Path(s).resolve()) for s in specs]
+
+
+def _robustness(args: Args, env_id: str, agents: list, baseline_names: list[str], notes: list[str]) -> dict:
+    """--grid: every agent on every cell of the grid (pneumatic_gym/benchmark/robustness_map.py)."""
+    from pneumatic_gym.benchmark import robustness_map as R
+    from pneumatic_gym.ray_backend import Engine, RayMissingError
+    from pneumatic_gym.rl.loading import load_agent
+
+    out = Path("results/robustness" if args.out == Args.out else args.out)
+    try:
+        nominal = R.nominal_params(env_id)
+        axes = [R.parse_axis(g, nominal) for g in args.grid]
+        if len({a.field for a in axes}) < len(axes):
+            raise ValueError(f"--grid {args.grid[0]!r} and {args.grid[1]!r}: the same field twice")
+        engine = Engine(use_ray=args.ray, address=args.address, workers=args.workers)
+    except (ValueError, RayMissingError) as exc:
+        raise SystemExit(f"evaluate.py: error: {exc}") from None
+    specs = baseline_names + _policy_specs(args, env_id)
+    vn = {
+        s: str(Path(args.vecnormalize).resolve()) if args.vecnormalize else None
+        for s in specs
+        if Path(s).suffix == ".zip"
+    }
+    entries = [
+        {"name": a.name, "spec": s, "env_id": env_id, "gains_dir": args.gains_dir, "vecnormalize": vn.get(s)}
+        for a, s in zip(agents, specs)
+    ]
+    n_cells = len(R.cells(axes))
+    print(f"robustness map: {len(entries)} agents x {n_cells} cells on {engine.describe()}", file=sys.stderr)
+    result = R.run_map(
+        entries,
+        env_id,
+        axes,
+        engine,
+        args.n_per_kind,
+        args.n_steps,
+        preload=None if engine.use_ray else {s: a.agent for a, s in zip(agents, specs)},
+        loader=load_agent,
+    )
+    result["notes"] = notes
+    R.write_outputs(result, out, figures=args.figures)
+    for line in result["errors"]:
+        print(f"error: {line}", file=sys.stderr)
+    print(R.markdown(result))
+    print(
+        f"\n{result['n_cells']} evaluations in {result['wall_seconds']:.1f} s on {result['engine']}; "
+        f"written to {out}/ (robustness.json, robustness.csv, robustness_*.png)"
+    )
+    return result
+
+
+def main(argv=None) -> dict:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and not argv[0].startswith("-"):  # `evaluate.py runs/x` == `--agents runs/x`
+        argv = ["--agents", argv[0]] + argv[1:]
+    args = cli.parse(Args, argv, description=__doc__)
+
+    from pneumatic_gym import ActuatorParams
+    from pneumatic_gym.benchmark.report import markdown, write_outputs
+    from pneumatic_gym.benchmark.scoring import run_benchmark, summarize
+    from pneumatic_gym.benchmark.suite import build_suite
+    from pneumatic_gym.envs import MAX_EPISODE_STEPS, control_dt_s, task_of
+    from pneumatic_gym.provenance import describe_nominal
+    from pneumatic_gym.rl.loading import load_baseline
+
+    notes: list[str] = []
+    nominal, source = ActuatorParams.paper(), "paper"
+    if args.nominal_params is not None:
+        source = args.nominal_params
+        try:
+            nominal = ActuatorParams.load(args.nominal_params)
+        except FileNotFoundError:
+            raise SystemExit(f"evaluate.py: error: --nominal-params {source!r}: no such file") from None
+        except (TypeError, ValueError) as exc:
+            raise SystemExit(f"evaluate.py: error: --nominal-params {source!r}: {exc}") from None
+    suite_nominal = None if args.nominal_params is None else nominal  # None: exactly the default suite and agents
+    try:
+        env_id, baseline_names, policies = _select(args, notes)
+        baselines = [load_baseline(b, env_id, args.gains_dir, suite_nominal) for b in baseline_names]
+        stale = stale_notes(env_id, args.gains_dir, baseline_names, policies)
+        stale += plant_notes(env_id, args.gains_dir, baseline_names, policies, nominal, source)
+    except (FileNotFoundError, KeyError, ValueError) as exc:
+        msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        raise SystemExit(f"evaluate.py: error: {msg}") from None
+    for level, lines in (("note", notes), ("warning", stale)):
+        for line in lines:
+            print(f"{level}: {line}", file=sys.stderr)
+    notes += stale
+    agents = baselines + policies
+    names = [a.name for a in agents]
+    if len(set(names)) != len(names):
+        raise SystemExit(f"evaluate.py: error: duplicate agent names {names}")
+
+    if args.grid:
+        return _robustness(args, env_id, agents, baseline_names, notes)
+    dt_s = control_dt_s(env_id)
+    n_steps = args.n_steps or MAX_EPISODE_STEPS
+    task = task_of(env_id)
+    scenarios = build_suite(env_id, args.n_per_kind, args.n_random_plants, suite_nominal)
+    result = run_benchmark(
+        [(a.name, a.agent) for a in agents], env_id, scenarios, n_steps, dt_s, progress=args.progress_bar
+    )
+    result["aggregate"], best = summarize(
+        result["rows"], {a.name: a.kind for a in agents}, {a.name: a.label for a in agents}
+    )
+    result["strongest_baseline"] = best
+    out = Path(args.out)
+    plant = describe_nominal(nominal, None if args.nominal_params is None else source)
+    header = f"## Benchmark: {env_id}, {len(scenarios)} scenarios x {n_steps} steps\n\nNominal plant: {plant}."
+    nominal_info = {"source": source, "description": plant, "params": nominal.to_dict()}
+    write_outputs(result, out, env_id, task, scenarios, best, notes, header, nominal_info)
+    if args.figures:
+        from pneumatic_gym.benchmark.plots import write_figures
+
+        write_figures(result, scenarios, task, dt_s, out)
+    print(f"{header}\n")
+    print(markdown(result, task, best))
+    print(f"\nwritten to {out}/ (summary.json, report.md, scenarios.csv, scenarios.json, figures)")
+    return result
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,99 @@
+"""Export rollouts of a benchmark controller as a Minari dataset (offline RL).
+
+    python -m pneumatic_gym.rl.minari_export --controller pid --env-id ServoPneumatic-v0 --episodes 20
+
+The episodes are recorded by Minari's own ``DataCollector`` over ``gym.make(env_id)`` with
+every info (the episode's drawn ``params``, ``sensor``, ``reference_kind`` and the per-step
+physics), seeded ``seed, seed + 1, ...``. The dataset's metadata names the plant (env id, the
+nominal ActuatorParams, randomization on/off, the simulator fingerprint) and the controller
+(registry name and its gains). Needs ``pip install pneumatic_gym[minari]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import asdict
+
+import gymnasium as gym
+import numpy as np
+
+
+def export(
+    controller: str,
+    env_id: str = "ServoPneumatic-v0",
+    episodes: int = 10,
+    seed: int = 0,
+    dataset_id: str | None = None,
+    max_episode_steps: int | None = None,
+    **env_kwargs,
+):
+    """Record ``episodes`` episodes of baseline ``controller`` and create the Minari dataset."""
+    import minari
+    from minari import DataCollector
+
+    import pneumatic_gym  # noqa: F401  (registers the ids)
+    from pneumatic_gym.fingerprint import behaviour_fingerprint
+
+    from ..control.baselines import get
+
+    if episodes < 1:
+        raise ValueError(f"episodes = {episodes}: must be >= 1")
+    base = get(controller)
+    gains = base.gains(env_id)
+    kw = dict(env_kwargs, **({"max_episode_steps": max_episode_steps} if max_episode_steps else {}))
+    env = DataCollector(gym.make(env_id, **kw), record_infos=True)
+    policy = base.policy(env, gains)
+    for k in range(episodes):
+        obs, _ = env.reset(seed=seed + k)
+        start = np.ones(1, dtype=bool)
+        state, done = None, False
+        while not done:
+            act, state = policy.predict(obs[None], state, start, deterministic=True)
+            start[:] = False
+            obs, _, term, trunc, _ = env.step(np.asarray(act[0], dtype=np.float32))
+            done = term or trunc
+    spec = env.unwrapped.spec_task
+    dataset_id = dataset_id or f"pneumatic_gym/{spec.task}/{controller}-v0"
+    plant = {
+        "env_id": env_id,
+        "task": spec.task,
+        "randomize": spec.randomize,
+        "nominal_params": spec.nominal_params.to_dict(),
+        "simulator_fingerprint": behaviour_fingerprint(),
+    }
+    ctrl = {
+        "name": controller,
+        "description": base.description if hasattr(base, "description") else "",
+        "gains": asdict(gains) if hasattr(gains, "__dataclass_fields__") else gains,
+    }
+    ds = env.create_dataset(
+        dataset_id=dataset_id,
+        algorithm_name=f"baseline:{controller}",
+        author="pneumatic_gym",
+        code_permalink="pneumatic_gym/rl/minari_export.py",
+        description=f"{episodes} episodes of the {controller} baseline on {env_id} (seeds {seed}..{seed + episodes - 1}). "
+        f"Plant: {json.dumps(plant)}. Controller: {json.dumps(ctrl)}.",
+    )
+    env.close()
+    # the structured form, for programs (Minari's metadata keys are fixed; the description holds the same)
+    ds.storage.update_metadata({"plant": json.dumps(plant), "controller": json.dumps(ctrl)})
+    return minari.load_dataset(dataset_id)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--controller", default="pid", help="baseline registry name (pneumatic_gym/control/baselines.py)")
+    ap.add_argument("--env-id", default="ServoPneumatic-v0")
+    ap.add_argument("--episodes", type=int, default=10)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--dataset-id", default=None, help="default pneumatic_gym/<task>/<controller>-v0")
+    ap.add_argument("--max-episode-steps", type=int, default=None)
+    a = ap.parse_args(argv)
+    ds = export(a.controller, a.env_id, a.episodes, a.seed, a.dataset_id, a.max_episode_steps)
+    print(f"{ds.spec.dataset_id}: {ds.total_episodes} episodes, {ds.total_steps} steps")
+    return ds
+
+
+if __name__ == "__main__":
+    main()
