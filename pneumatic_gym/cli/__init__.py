@@ -12,7 +12,7 @@ from __future__ import annotations
 import importlib
 import sys
 
-from .dialect import build_parser, field_docs, parse, parse_subcommand
+from .dialect import POSITIONAL, build_parser, field_docs, parse, parse_subcommand
 
 COMMANDS = {
     "evaluate": ("pneumatic_gym.cli.evaluate", "benchmark agents on the fixed suite against the classical baselines"),
@@ -25,7 +25,7 @@ COMMANDS = {
 }
 """``{command: (module with main(argv), one line)}`` of the ``pneumatic-gym`` console script."""
 
-__all__ = ["COMMANDS", "build_parser", "field_docs", "main", "parse", "parse_subcommand"]
+__all__ = ["COMMANDS", "POSITIONAL", "build_parser", "field_docs", "main", "parse", "parse_subcommand"]
 
 
 def _usage() -> str:

@@ -10,7 +10,9 @@ rules, checked over every entry point by ``tests/test_cli.py``:
 * a list is one comma-separated value: ``--agents pid,cascade``, ``--seeds 0,1,2``;
 * each default is shown once: appended as ``(default: X)`` unless the field's docstring already
   says what the default is; a default that is a path on this machine is never printed;
-* a tool that does several things takes a subcommand (:func:`parse_subcommand`).
+* a tool that does several things takes a subcommand (:func:`parse_subcommand`);
+* an operand (the logs of ``identify fit``) is a positional field: ``field(metadata=POSITIONAL)``,
+  a ``tuple[str, ...]`` takes one or more values, any other type exactly one.
 """
 
 from __future__ import annotations
@@ -25,6 +27,8 @@ import types
 import typing
 from typing import Any
 
+POSITIONAL = {"positional": True}
+"""Field metadata of an operand: ``logs: tuple[str, ...] = field(default=(), metadata=POSITIONAL)``."""
 METAVARS = {int: "INT", float: "FLOAT", str: "STR"}
 """Placeholder of a valued option in --help, by field type."""
 
@@ -79,6 +83,10 @@ def add_fields(p: argparse.ArgumentParser, cls) -> None:
     for f in dataclasses.fields(cls):
         flag = "--" + f.name.replace("_", "-")
         doc = docs.get(f.name, "")
+        if f.metadata.get("positional"):
+            many = typing.get_origin(hints[f.name]) is tuple
+            p.add_argument(f.name, nargs="+" if many else None, metavar=f.name.upper(), help=doc)
+            continue
         if typing.get_origin(hints[f.name]) is tuple:  # repeatable; None when not given
             p.add_argument(flag, dest=f.name, action="append", default=None, metavar="STR", help=doc + " (repeatable)")
             continue
