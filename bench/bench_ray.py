@@ -97,8 +97,7 @@ def seed_sweep(workers: int | None, quick: bool, root: Path, tag: str) -> tuple[
         "0",
         "--checkpoint-freq",
         "0",
-        "--progress-bar",
-        "false",
+        "--no-progress-bar",
     ]
     if workers:
         argv += ["--ray", "--workers", str(workers)]

@@ -60,8 +60,7 @@ def test_train_resume_evaluate_ppo(tmp_path):
             "0",
             "--n-steps",
             "60",
-            "--progress-bar",
-            "false",
+            "--no-progress-bar",
         ]
     )
     summary = json.loads((out / "summary.json").read_text())
@@ -95,10 +94,8 @@ def test_evaluate_pid_alone_without_shipped_policy(tmp_path, capsys):
             "0",
             "--n-steps",
             "40",
-            "--figures",
-            "false",
-            "--progress-bar",
-            "false",
+            "--no-figures",
+            "--no-progress-bar",
         ]
     )
     summary = json.loads((out / "summary.json").read_text())
@@ -150,8 +147,7 @@ def test_killed_run_resumes_from_checkpoint(tmp_path):
         "0",
         "--checkpoint-freq",
         "256",
-        "--progress-bar",
-        "false",
+        "--no-progress-bar",
     ]
     proc = subprocess.Popen(cmd, cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(REPO)})
     state = runs / "k/checkpoints/state.json"
@@ -166,7 +162,7 @@ def test_killed_run_resumes_from_checkpoint(tmp_path):
     # the kill may land between the checkpoint's model file and state.json: resume from the newer
     done = max(named, PPO.load(str(runs / "k/checkpoints/last.zip"), device="cpu").num_timesteps)
     assert 0 < done < 100_000 and not (runs / "k/model.zip").exists()
-    train.main(["--resume", str(runs / "k"), "--total-timesteps", str(done + 256), "--progress-bar", "false"])
+    train.main(["--resume", str(runs / "k"), "--total-timesteps", str(done + 256), "--no-progress-bar"])
     assert json.loads(state.read_text())["num_timesteps"] == done + 256
     assert (runs / "k/model.zip").exists()
 
@@ -186,10 +182,8 @@ def test_evaluate_without_agents_uses_the_shipped_policies_of_the_task(tmp_path,
         "0",
         "--n-steps",
         "40",
-        "--figures",
-        "false",
-        "--progress-bar",
-        "false",
+        "--no-figures",
+        "--no-progress-bar",
     ]
     evaluate.main(argv + (["--env-id", env_id] if env_id != "ServoPneumatic-v0" else []))
     summary = json.loads((out / "summary.json").read_text())
@@ -223,10 +217,8 @@ def test_evaluate_is_deterministic(tmp_path):
                 "1",
                 "--n-steps",
                 "60",
-                "--figures",
-                "false",
-                "--progress-bar",
-                "false",
+                "--no-figures",
+                "--no-progress-bar",
             ]
         )
         outs.append(json.loads((out / "scenarios.json").read_text()))
@@ -261,14 +253,12 @@ def test_corrupt_run_folder_gets_a_clear_error(tmp_path, victim, needle):
                     "0",
                     "--n-steps",
                     "20",
-                    "--figures",
-                    "false",
-                    "--progress-bar",
-                    "false",
+                    "--no-figures",
+                    "--no-progress-bar",
                 ]
             )
         else:
-            train.main(["--resume", str(runs / "r"), "--total-timesteps", "512", "--progress-bar", "false"])
+            train.main(["--resume", str(runs / "r"), "--total-timesteps", "512", "--no-progress-bar"])
 
 
 def test_resume_of_a_finished_run_says_so_and_a_conflicting_algo_is_an_error(tmp_path, capsys):
@@ -282,9 +272,9 @@ def test_resume_of_a_finished_run_says_so_and_a_conflicting_algo_is_an_error(tmp
     assert rows and all(0.0 <= float(r["wall_time_s"]) < 600.0 for r in rows)  # elapsed seconds, not Unix time
     stamp = (run / "model.zip").stat().st_mtime_ns
     capsys.readouterr()
-    train.main(["--resume", str(run), "--progress-bar", "false"])
+    train.main(["--resume", str(run), "--no-progress-bar"])
     assert "already finished (256 of 256 steps)" in capsys.readouterr().out
     assert (run / "model.zip").stat().st_mtime_ns == stamp
-    train.main(["--resume", str(run), "--algo", "ppo", "--progress-bar", "false"])  # the run's own algo is fine
+    train.main(["--resume", str(run), "--algo", "ppo", "--no-progress-bar"])  # the run's own algo is fine
     with pytest.raises(SystemExit, match="conflicts"):
         train.main(["--resume", str(run), "--algo", "sac"])

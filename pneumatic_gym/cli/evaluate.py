@@ -25,7 +25,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from pneumatic_gym import cli
-from pneumatic_gym.control.baselines import GAINS_DIR
 
 DEFAULT_ENV_ID = "ServoPneumatic-v0"
 
@@ -46,8 +45,8 @@ class Args:
     """held-out random plants besides nominal, hard and light (suite default 2)"""
     n_steps: int | None = None
     """control steps per scenario (default: the registered episode length)"""
-    gains_dir: str = str(GAINS_DIR)
-    """folder of the baselines' tuned gains, <name>.json (written by python -m pneumatic_gym.control.tune)"""
+    gains_dir: str | None = None
+    """folder of the baselines' tuned gains, <name>.json, written by pneumatic-gym tune (default: the gains shipped with the package)"""
     vecnormalize: str | None = None
     """VecNormalize pickle of the one .zip in --agents (for a model trained outside train.py)"""
     figures: bool = True
@@ -89,7 +88,7 @@ class Args:
             raise ValueError(f"--n-steps = {self.n_steps}: must be >= 2")
 
 
-def stale_notes(env_id: str, gains_dir: str | Path, baselines: list[str], policies: list) -> list[str]:
+def stale_notes(env_id: str, gains_dir: str | Path | None, baselines: list[str], policies: list) -> list[str]:
     """Warnings for gains or models fitted on another simulator behaviour than the current one:
     every baseline's gains entry of ``env_id`` and every policy's config.yaml (``Loaded``)."""
     import yaml
@@ -128,7 +127,7 @@ def stale_notes(env_id: str, gains_dir: str | Path, baselines: list[str], polici
 
 
 def plant_notes(
-    env_id: str, gains_dir: str | Path, baselines: list[str], policies: list, nominal, source: str
+    env_id: str, gains_dir: str | Path | None, baselines: list[str], policies: list, nominal, source: str
 ) -> list[str]:
     """Warnings for gains and policies tuned around another nominal plant than the suite's
     (``nominal``, named ``source``): each baseline's gains entry (``training_set.env_kwargs``) and

@@ -35,7 +35,7 @@ from pneumatic_gym import cli
 from pneumatic_gym.atomic import atomic_write_text
 from pneumatic_gym.benchmark.metrics import itae, step_metrics
 from pneumatic_gym.benchmark.rollout import Episode, kinds_in_turn, rollout
-from pneumatic_gym.control.baselines import BASELINES, GAINS_DIR, get
+from pneumatic_gym.control.baselines import BASELINES, get
 from pneumatic_gym.envs import ENV_IDS, MAX_EPISODE_STEPS, task_of
 from pneumatic_gym.provenance import FINGERPRINT_KEY, simulator_fingerprint
 
@@ -63,8 +63,8 @@ class Args:
     """wall-clock budget per task [s]"""
     n_steps: int = 0
     """control steps per episode (0: the registered episode length)"""
-    gains_dir: str = str(GAINS_DIR)
-    """folder of the <controller>.json files (other tasks' entries are kept)"""
+    gains_dir: str | None = None
+    """folder of the <controller>.json files, other tasks' entries kept (default: the gains shipped with the package)"""
     ss_weight_s2: float = 0.0
     """weight [s^2] of the summed steady-state error [m or N] added to the ITAE sum (0: ITAE only)"""
     start_gains: str = ""

@@ -55,7 +55,7 @@ SMOKE_HYPERPARAMS: dict[str, dict[str, Any]] = {
     },
 }
 """Smallest configs that run every code path of a training run in seconds (tests, smoke checks)."""
-SMOKE_TRAIN_ARGS = ("--eval-freq", "128", "--eval-episodes", "1", "--checkpoint-freq", "128", "--progress-bar", "false")
+SMOKE_TRAIN_ARGS = ("--eval-freq", "128", "--eval-episodes", "1", "--checkpoint-freq", "128", "--no-progress-bar")
 """train.py flags that make a smoke run evaluate and checkpoint within its few steps."""
 _ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu", "gelu")
 

@@ -44,7 +44,7 @@ class Args:
     n_envs: int | None = None
     """override of the config's n_envs"""
     config_dir: str | None = None
-    """folder with <algo>.yml hyperparameter files (default: the repo's pneumatic_gym/rl/configs/)"""
+    """folder with <algo>.yml hyperparameter files (default: the configs shipped with the package, pneumatic_gym/rl/configs)"""
     eval_freq: int = 50_000
     """periodic evaluation every this many env steps (0 = never)"""
     eval_episodes: int = 4

@@ -17,7 +17,7 @@ from pneumatic_gym.control import baselines
 from pneumatic_gym.envs.references import KINDS
 from pneumatic_gym.provenance import FINGERPRINT_KEY
 
-SMALL = ["--n-per-kind", "1", "--n-random-plants", "0", "--n-steps", "60", "--progress-bar", "false"]
+SMALL = ["--n-per-kind", "1", "--n-random-plants", "0", "--n-steps", "60", "--no-progress-bar"]
 ENV_ID = "ServoPneumatic-v0"
 
 
@@ -94,7 +94,7 @@ def test_default_agents_come_from_the_registry(tmp_path, gains_dir, capsys):
     from pneumatic_gym.rl.loading import shipped_policies
 
     out = tmp_path / "bench"
-    evaluate.main(["--gains-dir", str(gains_dir), "--out", str(out), "--figures", "false", *SMALL])
+    evaluate.main(["--gains-dir", str(gains_dir), "--out", str(out), "--no-figures", *SMALL])
     s = strict_json(out / "summary.json")
     shipped = {  # every shipped policy of the position task, read from its own config
         p.name
@@ -133,9 +133,7 @@ def test_default_agents_come_from_the_registry(tmp_path, gains_dir, capsys):
 
 def test_agents_list_takes_baseline_names_and_the_pid_always_runs_first(tmp_path, gains_dir):
     out = tmp_path / "bench"
-    evaluate.main(
-        ["--agents", "softpid", "--gains-dir", str(gains_dir), "--out", str(out), "--figures", "false", *SMALL]
-    )
+    evaluate.main(["--agents", "softpid", "--gains-dir", str(gains_dir), "--out", str(out), "--no-figures", *SMALL])
     assert list(strict_json(out / "summary.json")["agents"]) == ["pid", "softpid"]
     with pytest.raises(SystemExit, match="cascade.json"):  # registered but not tuned in this folder
         evaluate.main(["--agents", "cascade", "--gains-dir", str(gains_dir), "--out", str(out), *SMALL])
@@ -159,10 +157,8 @@ def test_undefined_ratios_are_null_dash_and_empty(tmp_path, gains_dir):
             "0",
             "--n-steps",
             "300",
-            "--figures",
-            "false",
-            "--progress-bar",
-            "false",
+            "--no-figures",
+            "--no-progress-bar",
         ]
     )
     s = strict_json(out / "summary.json")
@@ -209,7 +205,7 @@ def test_outside_zip_with_and_without_vecnormalize(tmp_path, outside_model):
     with pytest.raises(SystemExit, match="--env-id"):
         evaluate.main(["--agents", str(zip_path), "--out", str(tmp_path / "x"), *SMALL])
     out = tmp_path / "raw"
-    evaluate.main(["--agents", str(zip_path), "--env-id", ENV_ID, "--out", str(out), "--figures", "false", *SMALL])
+    evaluate.main(["--agents", str(zip_path), "--env-id", ENV_ID, "--out", str(out), "--no-figures", *SMALL])
     s = strict_json(out / "summary.json")
     name = f"{outside_model.name}:policy"
     assert list(s["agents"]) == ["pid", name] and s["agents"][name]["kind"] == "policy"

@@ -16,7 +16,7 @@ from pneumatic_gym.identify.synth import hidden_params
 from pneumatic_gym.rl.loading import POLICY_DIR, load_agent, load_baseline
 
 ENV_ID = "ServoPneumatic-v0"
-SMALL = ["--n-per-kind", "1", "--n-random-plants", "0", "--n-steps", "40", "--progress-bar", "false"]
+SMALL = ["--n-per-kind", "1", "--n-random-plants", "0", "--n-steps", "40", "--no-progress-bar"]
 
 pytestmark = pytest.mark.filterwarnings("ignore::pneumatic_gym.physics.friction.PassivityWarning")
 
@@ -56,8 +56,7 @@ def test_evaluate_on_an_identified_plant_says_which_and_warns_for_gains_tuned_el
             str(tmp_path / "params.json"),
             "--out",
             str(out),
-            "--figures",
-            "false",
+            "--no-figures",
         ]
         + SMALL
     )
@@ -74,7 +73,7 @@ def test_evaluate_on_an_identified_plant_says_which_and_warns_for_gains_tuned_el
     err = capsys.readouterr().err
     assert "warning: cascade gains" in err
     # without --nominal-params: the paper preset, and no plant warning
-    evaluate.main(["--agents", "pid", "--out", str(tmp_path / "b2"), "--figures", "false"] + SMALL)
+    evaluate.main(["--agents", "pid", "--out", str(tmp_path / "b2"), "--no-figures"] + SMALL)
     s2 = json.loads((tmp_path / "b2" / "summary.json").read_text())
     assert s2["nominal_plant"]["source"] == "paper" and not any("tuned on plants around" in n for n in s2["notes"])
 

@@ -11,7 +11,7 @@ from pneumatic_gym.benchmark import robustness_map as R
 from pneumatic_gym.cli import evaluate
 
 NOMINAL = ActuatorParams.paper()
-SMALL = ["--n-per-kind", "1", "--n-steps", "150", "--progress-bar", "false"]
+SMALL = ["--n-per-kind", "1", "--n-steps", "150", "--no-progress-bar"]
 
 
 def test_axis_absolute_and_multiples_of_the_nominal():
@@ -73,7 +73,7 @@ def test_two_by_two_map_on_local_ray_equals_the_in_process_map(tmp_path):
         ray.init(num_cpus=2, include_dashboard=False)
     grid = ["--grid", "load_mass_kg=0:2:2", "--grid", "coulomb_friction_n=x0.5:x3:2"]
     par = evaluate.main(["--agents", "pid,cascade", *grid, "--ray", "--out", str(tmp_path / "ray"), *SMALL])
-    ser = evaluate.main(["--agents", "cascade", *grid, "--figures", "false", "--out", str(tmp_path / "ser"), *SMALL])
+    ser = evaluate.main(["--agents", "cascade", *grid, "--no-figures", "--out", str(tmp_path / "ser"), *SMALL])
     assert par["agents"] == ["pid", "cascade"] and par["engine"].startswith("Ray") and not par["errors"]
     assert par["metrics"]["cascade"] == ser["metrics"]["cascade"]  # the engine does not change a number
     rmse = np.array(par["metrics"]["cascade"]["rmse"])

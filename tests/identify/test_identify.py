@@ -350,8 +350,7 @@ def test_cli_synth_identify_then_train_uses_the_fitted_nominal(tmp_path):
             "0",
             "--checkpoint-freq",
             "0",
-            "--progress-bar",
-            "false",
+            "--no-progress-bar",
         ]
     )
     saved = yaml.safe_load((tmp_path / "runs" / "t" / "config.yaml").read_text())

@@ -102,10 +102,10 @@ def test_an_asymmetric_residual_run_trains_and_benchmarks_without_privileged_ent
     }
     (cfg / "ppo.yml").write_text(yaml.safe_dump({"ServoPneumatic-v0": section}))
     runs = tmp_path / "runs"
-    flags = ["--eval-freq", "0", "--checkpoint-freq", "0", "--progress-bar", "false"]
+    flags = ["--eval-freq", "0", "--checkpoint-freq", "0", "--no-progress-bar"]
     train.main(["--algo", "ppo", "--config-dir", str(cfg), "--runs-dir", str(runs), "--name", "asym", *flags])
     out = tmp_path / "bench"
-    short = ["--n-per-kind", "1", "--n-random-plants", "0", "--n-steps", "40", "--figures", "false"]
-    evaluate.main([str(runs / "asym"), "--out", str(out), "--progress-bar", "false", *short])
+    short = ["--n-per-kind", "1", "--n-random-plants", "0", "--n-steps", "40", "--no-figures"]
+    evaluate.main([str(runs / "asym"), "--out", str(out), "--no-progress-bar", *short])
     label = json.loads((out / "summary.json").read_text())["agents"]["asym"]["label"]
     assert "asymmetric critic" in label and "residual on cascade" in label

@@ -100,8 +100,7 @@ def test_search_on_tune_writes_a_best_config_train_py_loads(tmp_path):
             "128",
             "--eval-freq",
             "0",
-            "--progress-bar",
-            "false",
+            "--no-progress-bar",
         ]
     )
     assert yaml.safe_load((model.parent / "config.yaml").read_text())["hyperparams"]["n_epochs"] == cfg["n_epochs"]

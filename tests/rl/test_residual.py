@@ -177,8 +177,7 @@ def test_residual_run_trains_and_benchmarks(tmp_path):
             "0",
             "--checkpoint-freq",
             "0",
-            "--progress-bar",
-            "false",
+            "--no-progress-bar",
         ]
     )
     saved = yaml.safe_load((runs / "res" / "config.yaml").read_text())
@@ -195,10 +194,8 @@ def test_residual_run_trains_and_benchmarks(tmp_path):
             "0",
             "--n-steps",
             "60",
-            "--progress-bar",
-            "false",
-            "--figures",
-            "false",
+            "--no-progress-bar",
+            "--no-figures",
         ]
     )
     summary = json.loads((out / "summary.json").read_text())
