@@ -6,7 +6,7 @@ import os
 import pytest
 
 from pneumatic_gym import ray_backend
-from pneumatic_gym.cli import evaluate
+from pneumatic_gym.commands import evaluate
 from pneumatic_gym.ray_backend import Engine, RayMissingError
 from pneumatic_gym.rl import train
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from pneumatic_gym.cli import evaluate
+from pneumatic_gym.commands import evaluate
 from pneumatic_gym.rl import train
 from pneumatic_gym.rl.config import SMOKE_HYPERPARAMS, SMOKE_TRAIN_ARGS
 

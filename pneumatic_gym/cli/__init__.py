@@ -1,49 +1,11 @@
-"""Command-line entry points: the one dialect (:mod:`.dialect`) and the ``pneumatic-gym`` command.
+"""The one command-line dialect of every entry point (see :mod:`.dialect`); the commands
+themselves are in :mod:`pneumatic_gym.commands` (the ``pneumatic-gym`` console script).
 
-``pneumatic-gym COMMAND [options]`` runs the same code as the repository's scripts and modules
-(``python evaluate.py`` = ``pneumatic-gym evaluate``, ``python train.py`` = ``pneumatic-gym train``,
-``python -m pneumatic_gym.identify fit`` = ``pneumatic-gym identify fit``, ...), so a user of the
-installed wheel has every command without a checkout. ``pneumatic-gym COMMAND --help`` lists its
-options.
+This package sits at the bottom of the import graph: any command module may use it.
 """
 
 from __future__ import annotations
 
-import importlib
-import sys
+from .dialect import POSITIONAL, build_parser, build_subparsers, field_docs, parse, parse_subcommand
 
-from .dialect import POSITIONAL, build_parser, field_docs, parse, parse_subcommand
-
-COMMANDS = {
-    "evaluate": ("pneumatic_gym.cli.evaluate", "benchmark agents on the fixed suite against the classical baselines"),
-    "train": ("pneumatic_gym.rl.train", "train PPO or SAC (pip install pneumatic_gym[rl])"),
-    "tune": ("pneumatic_gym.control.tune", "tune a classical baseline's gains on the training distribution"),
-    "hpsearch": ("pneumatic_gym.rl.hpsearch", "hyperparameter search with Ray Tune and Optuna"),
-    "identify": ("pneumatic_gym.identify.__main__", "fit, design or synthesize rig logs (system identification)"),
-    "minari-export": ("pneumatic_gym.rl.minari_export", "record a controller's episodes as a Minari dataset"),
-    "paper": ("pneumatic_gym.paper.reproduce", "reproduce the paper's simulations (a)-(l): figures and table"),
-}
-"""``{command: (module with main(argv), one line)}`` of the ``pneumatic-gym`` console script."""
-
-__all__ = ["COMMANDS", "POSITIONAL", "build_parser", "field_docs", "main", "parse", "parse_subcommand"]
-
-
-def _usage() -> str:
-    width = max(map(len, COMMANDS))
-    lines = [f"  {name:<{width}}  {text}" for name, (_, text) in COMMANDS.items()]
-    return "usage: pneumatic-gym COMMAND [options]   (pneumatic-gym COMMAND --help)\n\ncommands:\n" + "\n".join(lines)
-
-
-def main(argv=None) -> int:
-    """``pneumatic-gym COMMAND ...``: dispatch to the command's ``main(argv)``."""
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if not argv or argv[0] in ("-h", "--help"):
-        print(_usage())
-        return 0 if argv else 2
-    name, rest = argv[0], argv[1:]
-    if name not in COMMANDS:
-        print(f"{_usage()}\n\npneumatic-gym: error: unknown command {name!r}", file=sys.stderr)
-        return 2
-    module = importlib.import_module(COMMANDS[name][0])
-    module.main(rest)
-    return 0
+__all__ = ["POSITIONAL", "build_parser", "build_subparsers", "field_docs", "parse", "parse_subcommand"]

@@ -12,7 +12,7 @@ import yaml
 from pneumatic_gym.benchmark.metrics import LOWER_IS_BETTER
 from pneumatic_gym.benchmark.report import dump_json
 from pneumatic_gym.benchmark.scoring import PLANT_GROUPS, strongest_baseline, summarize
-from pneumatic_gym.cli import evaluate
+from pneumatic_gym.commands import evaluate
 from pneumatic_gym.control import baselines
 from pneumatic_gym.envs.references import KINDS
 from pneumatic_gym.provenance import FINGERPRINT_KEY

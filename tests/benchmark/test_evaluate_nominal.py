@@ -10,7 +10,7 @@ import yaml
 
 from pneumatic_gym import ActuatorParams
 from pneumatic_gym.benchmark.suite import build_suite
-from pneumatic_gym.cli import evaluate
+from pneumatic_gym.commands import evaluate
 from pneumatic_gym.envs.randomization import RandomizationRanges, ranges_to_dict
 from pneumatic_gym.identify.synth import hidden_params
 from pneumatic_gym.rl.loading import POLICY_DIR, load_agent, load_baseline

@@ -8,7 +8,7 @@ import pytest
 
 from pneumatic_gym import ActuatorParams
 from pneumatic_gym.benchmark import robustness_map as R
-from pneumatic_gym.cli import evaluate
+from pneumatic_gym.commands import evaluate
 
 NOMINAL = ActuatorParams.paper()
 SMALL = ["--n-per-kind", "1", "--n-steps", "150", "--no-progress-bar"]

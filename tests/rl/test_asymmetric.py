@@ -9,7 +9,7 @@ import torch as th
 import yaml
 from stable_baselines3 import PPO
 
-from pneumatic_gym.cli import evaluate
+from pneumatic_gym.commands import evaluate
 from pneumatic_gym.rl import train
 from pneumatic_gym.rl.asymmetric import AsymmetricActorCriticPolicy, MaskedFlatten, n_privileged
 from pneumatic_gym.rl.config import ConfigError, validate

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import yaml
 
-from pneumatic_gym.cli import evaluate
+from pneumatic_gym.commands import evaluate
 from pneumatic_gym.control.cascade import CascadeGains
 from pneumatic_gym.rl import train
 from pneumatic_gym.rl.config import ConfigError, validate
