@@ -14,7 +14,10 @@ import importlib
 import sys
 
 COMMANDS = {
-    "evaluate": ("pneumatic_gym.commands.evaluate", "benchmark agents on the fixed suite against the classical baselines"),
+    "evaluate": (
+        "pneumatic_gym.commands.evaluate",
+        "benchmark agents on the fixed suite against the classical baselines",
+    ),
     "train": ("pneumatic_gym.rl.train", "train PPO or SAC (pip install pneumatic_gym[rl])"),
     "tune": ("pneumatic_gym.control.tune", "tune a classical baseline's gains on the training distribution"),
     "hpsearch": ("pneumatic_gym.rl.hpsearch", "hyperparameter search with Ray Tune and Optuna"),
