@@ -37,3 +37,21 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
             f.write(text)
             f.flush()
             os.fsync(f.fileno())  # on disk before the rename, so a crash cannot leave it empty
+
+
+@contextmanager
+def atomic_open(path: str | os.PathLike, newline: str | None = None) -> Iterator:
+    """A text file opened for writing (``csv.writer`` etc.); it replaces ``path`` only once closed
+    without error."""
+    with atomic_path(path) as tmp:
+        with open(tmp, "w", newline=newline) as fh:
+            yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
+
+
+def atomic_savefig(fig, path: str | os.PathLike, **kwargs) -> None:
+    """``fig.savefig(path, **kwargs)`` atomically (the temporary name keeps the suffix, so the
+    format is the same)."""
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, **kwargs)

@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from pneumatic_gym.atomic import atomic_savefig
+
 REPRESENTATIVE = ("multistep-0/nominal", "sine-0/hard", "chirp-0/rand-0", "scurve-0/light")
 PER_AGENT = ("step-0/hard", "sine-0/hard")
 
@@ -58,7 +60,7 @@ def trace_figure(name: str, traces: dict, scenario_index: int, task: str, dt_s: 
         axes[2, c].set_xlabel("time [s]")
         axes[2, c].legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    atomic_savefig(fig, path, dpi=110)
     plt.close(fig)
 
 
@@ -90,7 +92,7 @@ def comparison_figure(aggregate: dict, path: Path) -> None:
     ax.set_yscale("log")
     ax.legend()
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    atomic_savefig(fig, path, dpi=110)
     plt.close(fig)
 
 

@@ -23,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from pneumatic_gym.atomic import atomic_open, atomic_write_text
+
 from . import metrics as M
 from .scoring import GROUP_COLS, TABLE_COLS, UNITS, plant_group
 from .suite import SUITE_VERSION, Scenario
@@ -178,7 +180,7 @@ def write_csv(path: Path, rows: dict[str, list[dict]], pid: str, best: str) -> N
     """One row per agent and scenario: every metric and its ratios to the PID and to ``best``."""
     ratio_cols = [f"{k}_over_{ref}" for ref in ("pid", "strongest") for k in TABLE_COLS]
     cols = ["agent", "scenario", "kind", "plant", "plant_group", "fault", "steps", *TABLE_COLS, *ratio_cols]
-    with path.open("w", newline="") as fh:
+    with atomic_open(path, newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=cols)
         w.writeheader()
         for a, agent_rows in rows.items():
@@ -218,8 +220,9 @@ def write_outputs(
         "units": {"rmse": unit, "itae": f"{unit} s^2", "steady_state_error": unit, "air_consumption_kg": "kg"},
         "agents": result["aggregate"],
     }
-    (out / "summary.json").write_text(dump_json(summary))
-    (out / "scenarios.json").write_text(
+    atomic_write_text(out / "summary.json", dump_json(summary))
+    atomic_write_text(
+        out / "scenarios.json",
         dump_json(
             {
                 "rows": result["rows"],
@@ -238,11 +241,11 @@ def write_outputs(
                 ],
             },
             indent=1,
-        )
+        ),
     )
     write_csv(out / "scenarios.csv", result["rows"], "pid", best)
     body = markdown(result, task, best, scenarios=True)
     notes_md = "".join(f"> note: {n}\n" for n in notes)
-    (out / "report.md").write_text(
-        (header + "\n\n" if header else "") + (notes_md + "\n" if notes else "") + body + "\n"
+    atomic_write_text(
+        out / "report.md", (header + "\n\n" if header else "") + (notes_md + "\n" if notes else "") + body + "\n"
     )

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from pneumatic_gym import ActuatorParams
-from pneumatic_gym.atomic import atomic_write_text
+from pneumatic_gym.atomic import atomic_open, atomic_savefig, atomic_write_text
 from pneumatic_gym.benchmark.report import dump_json
 
 
@@ -221,13 +221,14 @@ def run_map(
     wall = time.perf_counter() - t0
     shape = tuple(len(a.values) for a in axes)
     metrics = {a["name"]: {k: np.full(shape, np.nan) for k in ("rmse", "itae", "faults")} for a in agents}
-    errors = []
+    errors, failed = [], dict.fromkeys(metrics, 0)
     for t, out in zip(tasks, outs):
         if out.ok:
             for k, v in out.value.items():
                 metrics[t["agent"]["name"]][k][t["idx"]] = v
         else:
             errors.append(f"{label(t)}: {out.error}")
+            failed[t["agent"]["name"]] += 1
     return {
         "env_id": env_id,
         "n_steps": n_steps,
@@ -246,6 +247,7 @@ def run_map(
         "agents": [a["name"] for a in agents],
         "metrics": {n: {k: v.tolist() for k, v in m.items()} for n, m in metrics.items()},
         "errors": errors,
+        "failed_cells": failed,
         "wall_seconds": wall,
         "engine": engine.describe(),
         "n_cells": len(tasks),
@@ -265,10 +267,13 @@ def markdown(result: dict) -> str:
         "| faulted episodes |",
         "|---|---|---|---|---|---|---|",
     ]
+    n_cells = int(np.prod([len(a["values"]) for a in axes]))
     for name in result["agents"]:
         m = {k: np.array(v, dtype=float) for k, v in result["metrics"][name].items()}
-        if not np.isfinite(m["rmse"]).any():
-            lines.append(f"| {name} | – | – | – | – | – | – |")
+        n_failed = result.get("failed_cells", {}).get(name, 0)
+        if n_failed or not np.isfinite(m["rmse"]).any():  # no mean over the cells that happened to finish
+            why = f"{n_failed} of {n_cells} cells failed" if n_failed else "–"
+            lines.append(f"| {name} | {why} | – | – | – | – | – |")
             continue
         worst = np.unravel_index(np.nanargmax(m["rmse"]), m["rmse"].shape)
         at = ", ".join(f"{a['field']} = {a['values'][i]:.3g}" for a, i in zip(axes, worst))
@@ -284,7 +289,7 @@ def write_outputs(result: dict, out: Path, figures: bool = True) -> None:
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "robustness.json", dump_json(result, indent=1))  # NaN (faulted cell) -> null
     axes = result["axes"]
-    with (out / "robustness.csv").open("w", newline="") as fh:
+    with atomic_open(out / "robustness.csv", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["agent"] + [a["field"] for a in axes] + ["rmse", "itae", "faults"])
         for name in result["agents"]:
@@ -363,5 +368,5 @@ def heatmaps(result: dict, agents: list[str], keys: tuple[str, ...], path: Path)
             label = "RMSE" if key == "rmse" else "ITAE"
             ax.set_title(f"{a}: {label} [{unit}{' s²' if key == 'itae' else ''}]", fontsize=9)
         fig.colorbar(im, ax=list(panels[r]), shrink=0.9)
-    fig.savefig(path, dpi=100)
+    atomic_savefig(fig, path, dpi=100)
     plt.close(fig)

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from pneumatic_gym import cli
+from pneumatic_gym.runs import OutputFolderError, StagedOutput
 
 DEFAULT_ENV_ID = "ServoPneumatic-v0"
 
@@ -61,6 +62,8 @@ class Args:
     """Ray cluster for the robustness map (auto, or HEAD:6379 of ray start --head); implies --ray"""
     workers: int | None = None
     """CPUs of the local Ray instance (default: all cores)"""
+    overwrite: bool = False
+    """replace the results already in --out (they stay until this run's are complete)"""
     nominal_params: str | None = None
     """ActuatorParams JSON (e.g. DIR/params.json of python -m pneumatic_gym.identify) as the suite's nominal plant: every plant of the suite is built around it and the baselines take it as their model (a residual policy's baseline keeps the nominal it was trained around); warns for gains and policies tuned on another nominal (default: the paper preset)"""
 
@@ -234,13 +237,25 @@ def _policy_specs(args: Args, env_id: str) -> list[str]:
     return [str(Path(s).resolve()) for s in specs]
 
 
-def _robustness(args: Args, env_id: str, agents: list, baseline_names: list[str], notes: list[str]) -> dict:
+ROBUSTNESS_OUT = "results/robustness"
+"""--out of a robustness map when --out is left at the suite report's default."""
+SUITE_FILES = ("summary.json", "report.md", "scenarios.csv", "scenarios.json")
+ROBUSTNESS_FILES = ("robustness.json", "robustness.csv")
+
+
+def out_folder(args: Args) -> Path:
+    """Where the results go (a robustness map defaults to its own folder)."""
+    return Path(ROBUSTNESS_OUT if args.grid and args.out == Args.out else args.out)
+
+
+def _robustness(
+    args: Args, env_id: str, agents: list, baseline_names: list[str], notes: list[str], staged: StagedOutput
+) -> dict:
     """--grid: every agent on every cell of the grid (pneumatic_gym/benchmark/robustness_map.py)."""
     from pneumatic_gym.benchmark import robustness_map as R
     from pneumatic_gym.ray_backend import Engine, RayMissingError
     from pneumatic_gym.rl.loading import load_agent
 
-    out = Path("results/robustness" if args.out == Args.out else args.out)
     try:
         nominal = R.nominal_params(env_id)
         axes = [R.parse_axis(g, nominal) for g in args.grid]
@@ -272,15 +287,32 @@ def _robustness(args: Args, env_id: str, agents: list, baseline_names: list[str]
         loader=load_agent,
     )
     result["notes"] = notes
-    R.write_outputs(result, out, figures=args.figures)
-    for line in result["errors"]:
-        print(f"error: {line}", file=sys.stderr)
+    _write(staged, ROBUSTNESS_FILES, lambda d: R.write_outputs(result, d, figures=args.figures))
     print(R.markdown(result))
     print(
         f"\n{result['n_cells']} evaluations in {result['wall_seconds']:.1f} s on {result['engine']}; "
-        f"written to {out}/ (robustness.json, robustness.csv, robustness_*.png)"
+        f"written to {staged.out}/ (robustness.json, robustness.csv, robustness_*.png)"
     )
+    if result["errors"]:  # a partial map is kept, but the command failed: say which cells are missing
+        for line in result["errors"]:
+            print(f"error: {line}", file=sys.stderr)
+        raise SystemExit(
+            f"evaluate.py: error: {len(result['errors'])} of {result['n_cells']} evaluations failed (listed above); "
+            "their cells are null in robustness.json and the agents' means are left out of the table"
+        )
     return result
+
+
+def _write(staged: StagedOutput, expected: tuple[str, ...], write) -> None:
+    """``write(folder)`` into the staging folder, then publish it; a failed write exits non-zero
+    saying where the partial results are and what is missing (the old --out is untouched)."""
+    try:
+        write(staged.path)
+        staged.publish()
+    except OSError as exc:
+        raise SystemExit(f"evaluate.py: error: {staged.failure_message(exc, expected)}") from None
+    except OutputFolderError as exc:
+        raise SystemExit(f"evaluate.py: error: {exc}") from None
 
 
 def main(argv=None) -> dict:
@@ -288,7 +320,17 @@ def main(argv=None) -> dict:
     if argv and not argv[0].startswith("-"):  # `evaluate.py runs/x` == `--agents runs/x`
         argv = ["--agents", argv[0]] + argv[1:]
     args = cli.parse(Args, argv, description=__doc__)
+    try:  # before any expensive work: a file, a read-only or a full destination fails now
+        staged = StagedOutput(out_folder(args), args.overwrite)
+    except OutputFolderError as exc:
+        raise SystemExit(f"evaluate.py: error: {exc}") from None
+    try:
+        return _evaluate(args, staged)
+    finally:
+        staged.discard()  # no-op once published; a failure before writing leaves nothing behind
 
+
+def _evaluate(args: Args, staged: StagedOutput) -> dict:
     from pneumatic_gym import ActuatorParams
     from pneumatic_gym.benchmark.report import markdown, write_outputs
     from pneumatic_gym.benchmark.scoring import run_benchmark, summarize
@@ -326,7 +368,7 @@ def main(argv=None) -> dict:
         raise SystemExit(f"evaluate.py: error: duplicate agent names {names}")
 
     if args.grid:
-        return _robustness(args, env_id, agents, baseline_names, notes)
+        return _robustness(args, env_id, agents, baseline_names, notes, staged)
     dt_s = control_dt_s(env_id)
     n_steps = args.n_steps or MAX_EPISODE_STEPS
     task = task_of(env_id)
@@ -338,18 +380,21 @@ def main(argv=None) -> dict:
         result["rows"], {a.name: a.kind for a in agents}, {a.name: a.label for a in agents}
     )
     result["strongest_baseline"] = best
-    out = Path(args.out)
     plant = describe_nominal(nominal, None if args.nominal_params is None else source)
     header = f"## Benchmark: {env_id}, {len(scenarios)} scenarios x {n_steps} steps\n\nNominal plant: {plant}."
     nominal_info = {"source": source, "description": plant, "params": nominal.to_dict()}
-    write_outputs(result, out, env_id, task, scenarios, best, notes, header, nominal_info)
-    if args.figures:
-        from pneumatic_gym.benchmark.plots import write_figures
 
-        write_figures(result, scenarios, task, dt_s, out)
+    def write(folder: Path) -> None:
+        write_outputs(result, folder, env_id, task, scenarios, best, notes, header, nominal_info)
+        if args.figures:
+            from pneumatic_gym.benchmark.plots import write_figures
+
+            write_figures(result, scenarios, task, dt_s, folder)
+
+    _write(staged, SUITE_FILES, write)
     print(f"{header}\n")
     print(markdown(result, task, best))
-    print(f"\nwritten to {out}/ (summary.json, report.md, scenarios.csv, scenarios.json, figures)")
+    print(f"\nwritten to {staged.out}/ (summary.json, report.md, scenarios.csv, scenarios.json, figures)")
     return result
 
 

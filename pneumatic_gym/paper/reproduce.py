@@ -20,6 +20,7 @@ matplotlib.use("Agg")  # files only, no display
 import matplotlib.pyplot as plt  # noqa: E402
 
 import pneumatic_gym as pg  # noqa: E402
+from pneumatic_gym.atomic import atomic_savefig, atomic_write_text  # noqa: E402
 from pneumatic_gym.paper import figures as F  # noqa: E402
 
 GROUPS = {"ad": "abcd", "eh": "efgh", "il": "ijkl"}
@@ -59,7 +60,7 @@ def plot_group(trajs: dict[str, pg.Trajectory], keys: str, title: str, path: Pat
         a.grid(alpha=0.3)
     ax[0].set_title(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    atomic_savefig(fig, path, dpi=100)
     plt.close(fig)
 
 
@@ -111,9 +112,9 @@ def main(argv=None) -> int:
     for name, keys in GROUPS.items():
         plot_group(trajs, keys, titles[name], args.out / f"fig_{name}.png")
     md = table_markdown(rows)
-    (args.out / "table.md").write_text(md)
+    atomic_write_text(args.out / "table.md", md)
     clean = [{k: (v if not isinstance(v, float) or math.isfinite(v) else None) for k, v in r.items()} for r in rows]
-    (args.out / "table.json").write_text(json.dumps(dict(figures=clean, extras=extras), indent=1))
+    atomic_write_text(args.out / "table.json", json.dumps(dict(figures=clean, extras=extras), indent=1))
     print(md)
     print(f"figures and table written to {args.out}/")
     return 0

@@ -123,6 +123,14 @@ def validate(hp: dict[str, Any], algo: str, where: str = "config") -> None:
     act = (hp.get("policy_kwargs") or {}).get("activation_fn")
     if act is not None and act not in _ACTIVATIONS:
         raise ConfigError(f"{where}: policy_kwargs.activation_fn = {act!r}; valid {list(_ACTIVATIONS)}")
+    if algo == "ppo":  # SB3 only warns, then trains on a truncated mini-batch
+        rollout = int(hp.get("n_steps", 2048)) * int(hp["n_envs"])
+        batch = hp.get("batch_size", 64)
+        if isinstance(batch, int) and batch > rollout:
+            raise ConfigError(
+                f"{where}: batch_size = {batch} exceeds a rollout of n_steps x n_envs = {rollout} env steps; "
+                f"set batch_size <= {rollout} (e.g. --set batch_size={rollout}) or raise n_envs or n_steps"
+            )
     lr = hp.get("learning_rate", 1e-3)
     if not isinstance(lr, (int, float)) or not 0 < lr < 1:
         raise ConfigError(f"{where}: learning_rate = {lr!r}; valid (0, 1)")

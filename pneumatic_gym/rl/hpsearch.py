@@ -252,6 +252,7 @@ def trainable(config: dict, setup: dict) -> None:
     }
     from pneumatic_gym.rl.training import write_config
 
+    run.mkdir(parents=True, exist_ok=True)  # Ray's trial folder is this trial's own
     write_config(run, cfg)
     episodes = validation_episodes(setup["env_id"], hp, setup["val_seeds"])
     cb = _report_callback(setup["env_id"], hp, episodes, setup["n_steps"], setup["report_every"])

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from pneumatic_gym.atomic import atomic_write_text
+from pneumatic_gym.atomic import atomic_open, atomic_savefig, atomic_write_text
 from pneumatic_gym.benchmark.report import dump_json
 
 SWEEP_FILE = "sweep.yaml"
@@ -168,6 +168,17 @@ def _folder(args) -> tuple[Path, Any]:
     return Path(args.runs_dir) / name, replace(args, name=name)
 
 
+class SweepFailed(RuntimeError):
+    """Some trials of a sweep failed; the others' results and the summary are written."""
+
+    def __init__(self, folder: Path, names: list[str]):
+        super().__init__(
+            f"{len(names)} trial(s) failed: {', '.join(names)} (their errors are in {folder}/trials/; "
+            f"the summary covers the others); rerun the command or train.py --resume {folder} to retry them"
+        )
+        self.folder, self.names = folder, names
+
+
 def run_sweep(args) -> Path:
     """Run (or resume) the sweep of train.py ``args``; returns the sweep folder."""
     from ..ray_backend import Engine
@@ -249,6 +260,8 @@ def run_sweep(args) -> Path:
         f"[sweep] {len(ordered) - len(failed)} of {len(ordered)} trials ok, {wall:.1f} s; written to {folder}/",
         flush=True,
     )
+    if failed:
+        raise SweepFailed(folder, [r["name"] for r in failed])
     return folder
 
 
@@ -337,7 +350,7 @@ def write_summary(folder: Path, summary: dict) -> None:
     atomic_write_text(folder / "summary.json", dump_json(summary, indent=1))  # NaN (no suite score) -> null
     atomic_write_text(folder / "summary.md", summary_markdown(summary) + "\n")
     keys = ("last_eval_reward", "best_eval_reward") + SUITE_COLS + ("train_seconds",)
-    with (folder / "summary.csv").open("w", newline="") as fh:
+    with atomic_open(folder / "summary.csv", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["config", "n_seeds", "n_failed"] + [f"{k}_{s}" for k in keys for s in ("mean", "std")])
         for cfg, row in summary["configs"].items():
@@ -369,5 +382,5 @@ def learning_curve_figure(results: list[dict], path: Path) -> None:
     if configs:
         ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    atomic_savefig(fig, path, dpi=110)
     plt.close(fig)

@@ -14,6 +14,8 @@ VecNormalize statistics. Library code: pneumatic_gym/rl/training.py.
 from __future__ import annotations
 
 import os
+import shutil
+import sys
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -21,6 +23,20 @@ from pathlib import Path
 from pneumatic_gym import cli
 from pneumatic_gym.envs import ENV_IDS
 from pneumatic_gym.rl.config import ALGOS, CONFIG_DIR, ConfigError, load_hyperparams, load_hyperparams_file, validate
+from pneumatic_gym.runs import OutputFolderError, make_run_dir
+
+LOWER_BOUNDS = {
+    "eval_freq": 0,
+    "checkpoint_freq": 0,
+    "seed": 0,  # numpy's and torch's seeds are non-negative
+    "eval_episodes": 1,
+    "torch_threads": 1,
+    "total_timesteps": 1,
+    "n_envs": 1,
+    "workers": 1,
+    "suite_steps": 0,  # 0: no suite scores
+}
+"""The least valid value of each integer option."""
 
 
 @dataclass
@@ -82,16 +98,10 @@ class Args:
             raise ValueError(f"--algo {self.algo!r}: valid {list(ALGOS)}")
         if self.env_id not in ENV_IDS:
             raise ValueError(f"--env-id {self.env_id!r}: valid {list(ENV_IDS)}")
-        for key in ("eval_freq", "checkpoint_freq"):
-            if getattr(self, key) < 0:
-                raise ValueError(f"--{key.replace('_', '-')} = {getattr(self, key)}: must be >= 0")
-        for key in ("eval_episodes", "torch_threads"):
-            if getattr(self, key) < 1:
-                raise ValueError(f"--{key.replace('_', '-')} = {getattr(self, key)}: must be >= 1")
-        for key in ("total_timesteps", "n_envs"):
+        for key, least in LOWER_BOUNDS.items():  # None: the config's value
             v = getattr(self, key)
-            if v is not None and v < 1:
-                raise ValueError(f"--{key.replace('_', '-')} = {v}: must be >= 1")
+            if v is not None and v < least:
+                raise ValueError(f"--{key.replace('_', '-')} = {v}: must be >= {least}")
         if self.name is not None and (not self.name or os.sep in self.name or self.name.startswith(".")):
             raise ValueError(f"--name {self.name!r}: must be a plain folder name")
         from pneumatic_gym.rl.overrides import parse_seeds, parse_set
@@ -101,10 +111,6 @@ class Args:
             seeds = parse_seeds(self.seeds)
             if len(set(seeds)) != len(seeds):
                 raise ValueError(f"--seeds {self.seeds!r}: a seed is repeated")
-        if self.workers is not None and self.workers < 1:
-            raise ValueError(f"--workers = {self.workers}: must be >= 1")
-        if self.suite_steps is not None and self.suite_steps < 0:
-            raise ValueError(f"--suite-steps = {self.suite_steps}: must be >= 0 (0: no suite scores)")
         if self.resume and (self.set or self.seeds or self.config):
             raise ValueError(
                 "--resume continues a run or sweep with its saved config: leave out --set, --seeds and --config"
@@ -213,10 +219,11 @@ def resolve(args: Args) -> tuple[dict, Path, bool]:
         from pneumatic_gym.rl.residual import freeze_base
 
         hp["residual"] = freeze_base(hp["residual"], args.env_id)
+    check_env_kwargs(args.env_id, hp)
     name = args.name or f"{args.env_id}__{args.algo}__{args.seed}__{int(time.time())}"
     run = Path(args.runs_dir) / name
-    if (run / "config.yaml").exists():
-        raise FileExistsError(f"{run} exists; pass --resume {run} to continue it or choose another --name")
+    if run.exists():  # the early, friendly check; _train's exclusive mkdir is the one that counts
+        raise FileExistsError(f"{run} exists; {_resume_hint(run)}")
     cfg = {
         "args": {**stored_args(args), "name": name},
         "hyperparams": hp,
@@ -227,6 +234,28 @@ def resolve(args: Args) -> tuple[dict, Path, bool]:
     return cfg, run, False
 
 
+def _resume_hint(run: Path) -> str:
+    if (run / "config.yaml").exists():
+        return f"pass --resume {run} to continue it or choose another --name"
+    return "choose another --name (it is not a run folder train.py can resume)"
+
+
+def check_env_kwargs(env_id: str, hp: dict) -> None:
+    """Build one training and one evaluation env from the config before anything is written, so
+    a bad env option (``--set env_kwargs.control_dt_s=-1``) is a clean error, not a run folder
+    left behind."""
+    import gymnasium as gym
+
+    import pneumatic_gym  # noqa: F401  (registers the ids)
+
+    train_kw = dict(hp.get("env_kwargs") or {})
+    for where, kw in (("env_kwargs", train_kw), ("eval_env_kwargs", {**train_kw, **(hp.get("eval_env_kwargs") or {})})):
+        try:
+            gym.make(env_id, **kw).close()
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{where}: {exc}") from None
+
+
 def run(args: Args) -> Path:
     """One training run per ``args`` (what ``python train.py`` does); returns the model path.
     Raises instead of exiting, so a sweep trial (pneumatic_gym/rl/sweep.py) reports its error."""
@@ -234,10 +263,23 @@ def run(args: Args) -> Path:
 
 
 def _train(args: Args, cfg: dict, run_dir: Path, resuming: bool) -> Path:
-    from pneumatic_gym.rl.training import steps_done, train, write_config
+    from pneumatic_gym.rl.training import EVAL_FILE, steps_done, write_config
 
     if not resuming:
-        write_config(run_dir, cfg)
+        make_run_dir(run_dir, _resume_hint(run_dir))  # exclusive: of two runs with one --name, one fails here
+        try:
+            write_config(run_dir, cfg)
+            return _learn(args, cfg, run_dir, resuming)
+        except BaseException:
+            if steps_done(run_dir) is None and not (run_dir / EVAL_FILE).exists():  # a failed start: free the name
+                shutil.rmtree(run_dir, ignore_errors=True)
+            raise
+    return _learn(args, cfg, run_dir, resuming)
+
+
+def _learn(args: Args, cfg: dict, run_dir: Path, resuming: bool) -> Path:
+    from pneumatic_gym.rl.training import steps_done, train
+
     done, total = steps_done(run_dir) if resuming else None, int(cfg["hyperparams"]["total_timesteps"])
     if done is not None and done >= total and (run_dir / "model.zip").exists():
         print(
@@ -246,8 +288,20 @@ def _train(args: Args, cfg: dict, run_dir: Path, resuming: bool) -> Path:
         )
         return run_dir / "model.zip"
     path = train(cfg, run_dir, resume=resuming, progress_bar=cfg["args"]["progress_bar"] and args.progress_bar)
+    _learning_curve(run_dir)
     print(f"model: {path}\nnormalizer: {run_dir / 'vecnormalize.pkl'}\nconfig: {run_dir / 'config.yaml'}")
     return path
+
+
+def _learning_curve(run_dir: Path) -> None:
+    """learning_curve.png of a single run (a sweep draws its own over the seeds)."""
+    from pneumatic_gym.rl.sweep import learning_curve_figure, read_evaluations
+
+    evals = read_evaluations(run_dir)
+    if evals:
+        learning_curve_figure(
+            [{"status": "ok", "config": run_dir.name, "evaluations": evals}], run_dir / "learning_curve.png"
+        )
 
 
 def main(argv=None) -> Path:
@@ -255,14 +309,14 @@ def main(argv=None) -> Path:
     multi-valued --set ask for several trials."""
     args = cli.parse(Args, argv, description=__doc__)
     from pneumatic_gym.ray_backend import RayMissingError
-    from pneumatic_gym.rl.training import RunFolderError
+    from pneumatic_gym.rl.training import RunFolderError, TrainingInterrupted
 
     if is_sweep(args):
-        from pneumatic_gym.rl.sweep import run_sweep
+        from pneumatic_gym.rl.sweep import SweepFailed, run_sweep
 
         try:
             return run_sweep(args)
-        except (RayMissingError, ConfigError, FileNotFoundError, FileExistsError, ValueError) as exc:
+        except (RayMissingError, ConfigError, FileNotFoundError, FileExistsError, ValueError, SweepFailed) as exc:
             raise SystemExit(f"train.py: error: {exc}") from None
     try:
         cfg, run_dir, resuming = resolve(args)
@@ -270,8 +324,11 @@ def main(argv=None) -> Path:
         raise SystemExit(f"train.py: error: {exc}") from None
     try:
         return _train(args, cfg, run_dir, resuming)
-    except RunFolderError as exc:
+    except (RunFolderError, FileExistsError, OutputFolderError) as exc:
         raise SystemExit(f"train.py: error: {exc}") from None
+    except TrainingInterrupted as exc:
+        print(f"train.py: {exc}", file=sys.stderr)
+        raise SystemExit(130) from None  # the shell's code for a run ended by Ctrl-C
 
 
 if __name__ == "__main__":

@@ -11,9 +11,11 @@ A run folder ``runs/<name>/`` holds
 | evaluations.csv, tb/      | periodic evaluations (wall_time_s: seconds since the run began), TensorBoard logs |
 
 Every file is written to a temporary name and moved with ``os.replace``, so a run killed at
-any moment leaves either the previous or the new file, never half of one. ``--resume``
-restores model, optimizer state, normalizer statistics, SAC's replay buffer and the step
-count; the envs start new episodes (seeded ``seed + steps done``).
+any moment leaves either the previous or the new file, never half of one (TensorBoard's event
+files under tb/ are append-only logs, the one exception). ``--resume`` restores model, optimizer
+state, normalizer statistics, SAC's replay buffer and the step count, and drops the evaluation
+rows written after that checkpoint (they are made again); the envs start new episodes (seeded
+``seed + steps done``). Ctrl-C stops at the next env step and saves a checkpoint.
 """
 
 from __future__ import annotations
@@ -21,6 +23,9 @@ from __future__ import annotations
 import csv
 import json
 import platform
+import signal
+import sys
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -28,7 +33,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from pneumatic_gym.atomic import atomic_path, atomic_write_text
+from pneumatic_gym.atomic import atomic_open, atomic_path, atomic_write_text
 
 from .config import algo_class, algo_kwargs
 
@@ -36,6 +41,68 @@ CHECKPOINT_DIR = "checkpoints"
 STATE_FILE = "state.json"
 EVAL_SEED_OFFSET = 10_000
 """The periodic evaluation env is seeded ``seed + EVAL_SEED_OFFSET`` (episodes training never sees)."""
+EVAL_FILE = "evaluations.csv"
+EVAL_COLUMNS = ("timesteps", "mean_reward", "std_reward", "wall_time_s")
+
+
+class TrainingInterrupted(Exception):
+    """Ctrl-C stopped a run; its checkpoint at ``steps`` env steps is saved in ``run``."""
+
+    def __init__(self, run: Path, steps: int):
+        super().__init__(f"interrupted at {steps} env steps; checkpoint saved: resume with --resume {run}")
+        self.run, self.steps = run, steps
+
+
+class StopOnSigint:
+    """While active (main thread only), the first Ctrl-C asks the run to stop at the next env step
+    (SB3 ends ``learn`` when a callback returns False) so that a consistent checkpoint is saved; a
+    second Ctrl-C aborts at once."""
+
+    def __init__(self):
+        self.requested = False
+        self._previous = None
+
+    def _handler(self, signum, frame):
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = True
+        print("\ntrain.py: stopping at the next step to save a checkpoint (Ctrl-C again to abort)", flush=True)
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._handler)
+        return self
+
+    def __exit__(self, *exc):
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+        return False
+
+
+def read_evaluation_rows(run: Path) -> list[list[str]]:
+    """The rows of the run's evaluations.csv (without its header)."""
+    path = run / EVAL_FILE
+    if not path.exists():
+        return []
+    with path.open(newline="") as fh:
+        return list(csv.reader(fh))[1:]
+
+
+def write_evaluation_rows(run: Path, rows: list[list[str]]) -> None:
+    """evaluations.csv rewritten whole, atomically (a few hundred rows at most)."""
+    with atomic_open(run / EVAL_FILE, newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(EVAL_COLUMNS)
+        w.writerows(rows)
+
+
+def trim_evaluations(run: Path, steps: int) -> None:
+    """Keep the evaluation rows up to ``steps`` (the checkpoint a resume starts from): rows a killed
+    run wrote after its last checkpoint are made again by the resumed run, not duplicated."""
+    rows = read_evaluation_rows(run)
+    kept = [r for r in rows if int(float(r[0])) <= steps]
+    if len(kept) != len(rows):
+        write_evaluation_rows(run, kept)
 
 
 def make_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict | None = None, residual: dict | None = None):
@@ -84,7 +151,7 @@ def versions() -> dict[str, str]:
     }
 
 
-def _callbacks(run: Path, eval_env, eval_freq: int, eval_episodes: int, checkpoint_freq: int):
+def _callbacks(run: Path, eval_env, eval_freq: int, eval_episodes: int, checkpoint_freq: int, stop: StopOnSigint):
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.evaluation import evaluate_policy
     from stable_baselines3.common.vec_env import sync_envs_normalization
@@ -109,6 +176,8 @@ def _callbacks(run: Path, eval_env, eval_freq: int, eval_episodes: int, checkpoi
             return time.monotonic() - self.t0
 
         def _on_step(self) -> bool:
+            if stop.requested:
+                return False
             if eval_freq and self.num_timesteps - self.last_eval >= eval_freq:
                 self.last_eval = self.num_timesteps
                 self._evaluate()
@@ -121,13 +190,8 @@ def _callbacks(run: Path, eval_env, eval_freq: int, eval_episodes: int, checkpoi
             sync_envs_normalization(self.training_env, eval_env)
             mean, std = evaluate_policy(self.model, eval_env, n_eval_episodes=eval_episodes, deterministic=True)
             self.logger.record("eval/mean_reward", mean)
-            path = run / "evaluations.csv"
-            new = not path.exists()
-            with path.open("a", newline="") as fh:
-                w = csv.writer(fh)
-                if new:
-                    w.writerow(["timesteps", "mean_reward", "std_reward", "wall_time_s"])
-                w.writerow([self.num_timesteps, f"{mean:.6g}", f"{std:.6g}", f"{self.elapsed_s():.1f}"])
+            row = [str(self.num_timesteps), f"{mean:.6g}", f"{std:.6g}", f"{self.elapsed_s():.1f}"]
+            write_evaluation_rows(run, [*read_evaluation_rows(run), row])
             if mean > self.best:
                 self.best = mean
                 atomic_save(self.model, run / "best_model.zip")
@@ -219,6 +283,7 @@ def train(
         # newer than state.json names, and its steps must not be trained twice
         done = max(int(state["num_timesteps"]), int(model.num_timesteps))
         venv.seed(seed + done)  # fresh episodes, not a replay of the first ones
+        trim_evaluations(run, done)
     else:
         venv = VecNormalize(venv, gamma=hp.get("gamma", 0.99), **norm)
         from .asymmetric import resolve
@@ -231,17 +296,32 @@ def train(
         done = 0
     eval_env = VecNormalize(eval_env, training=False, norm_reward=False, norm_obs=norm.get("norm_obs", True))
     remaining = int(hp["total_timesteps"]) - done
+    note = rollout_note(hp, args["algo"], remaining)
+    if note:
+        print(f"train.py: note: {note}", file=sys.stderr, flush=True)
     if remaining > 0:
-        cb = _callbacks(run, eval_env, int(args["eval_freq"]), int(args["eval_episodes"]), int(args["checkpoint_freq"]))
+        stop = StopOnSigint()
+        cb = _callbacks(
+            run, eval_env, int(args["eval_freq"]), int(args["eval_episodes"]), int(args["checkpoint_freq"]), stop
+        )
         callback = [cb, *extra_callbacks]
         if hp.get("critic_burn_in"):
             from .burn_in import burn_in_callback
 
             callback.append(burn_in_callback(int(hp["critic_burn_in"])))
-        model.learn(
-            remaining, callback=callback, progress_bar=progress_bar, reset_num_timesteps=not state, tb_log_name="run"
-        )
+        with stop:
+            model.learn(
+                remaining,
+                callback=callback,
+                progress_bar=progress_bar,
+                reset_num_timesteps=not state,
+                tb_log_name="run",
+            )
         save_checkpoint(run, model, cb.best, cb.elapsed_s())
+        if stop.requested:
+            venv.close()
+            eval_env.close()
+            raise TrainingInterrupted(run, int(model.num_timesteps))
     atomic_save(model, run / "model.zip")
     atomic_save(model.get_env(), run / "vecnormalize.pkl")
     venv.close()
@@ -249,8 +329,23 @@ def train(
     return run / "model.zip"
 
 
+def rollout_note(hp: dict[str, Any], algo: str, remaining: int) -> str | None:
+    """What PPO really trains when ``remaining`` is not a whole number of rollouts (SB3 collects
+    whole rollouts of n_steps x n_envs env steps, so it rounds the budget up), else None."""
+    if algo != "ppo" or remaining <= 0:
+        return None
+    rollout = int(hp.get("n_steps", 2048)) * int(hp["n_envs"])
+    trained = -(-remaining // rollout) * rollout
+    if trained == remaining:
+        return None
+    return (
+        f"PPO collects whole rollouts of n_steps x n_envs = {rollout} env steps: a budget of {remaining} "
+        f"trains {trained} (set total_timesteps to a multiple of {rollout} to train exactly that)"
+    )
+
+
 def write_config(run: Path, cfg: dict[str, Any]) -> None:
-    run.mkdir(parents=True, exist_ok=True)
+    """config.yaml into the (existing) run folder, atomically."""
     atomic_write_text(run / "config.yaml", yaml.safe_dump(cfg, sort_keys=False))
 
 

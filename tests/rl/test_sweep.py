@@ -127,7 +127,8 @@ def test_sweep_reports_a_failed_trial_goes_on_and_resumes(tmp_path, cfg_dir, cap
     state = (t1 / "checkpoints" / "state.json").read_text()
     (t1 / "checkpoints" / "state.json").write_text("{not json")
     capsys.readouterr()
-    train.main(argv)
+    with pytest.raises(SystemExit, match=f"1 trial\\(s\\) failed: {t1.name}"):  # a partial failure exits non-zero
+        train.main(argv)
     out = capsys.readouterr().out
     assert f"{t0.name}: finished earlier, skipped" in out
     res = json.loads((folder / "trials" / f"{t1.name}.json").read_text())

@@ -1,0 +1,114 @@
+"""The built wheel alone is enough: its code, gains and configs, imported from outside the repository,
+run the baselines, the benchmark on a custom controller, a training run and every command's --help.
+
+The wheel is built once (``pip wheel --no-deps``) and unpacked; a fresh interpreter whose working
+folder is outside the checkout imports it ahead of the editable install, so a module or data file
+that the wheel forgets (or a library import of ``agents``, ``studies``, ``train``...) fails here.
+The installed dependencies of the test venv stand in for ``pip install dist/*.whl[rl]``.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+import zipfile
+from pathlib import Path
+
+import pytest
+
+from pneumatic_gym.commands import COMMANDS
+
+ROOT = Path(__file__).parents[1]
+
+
+@pytest.fixture(scope="module")
+def wheel_site(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("wheel")
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation", "-w", str(out), str(ROOT)],
+        check=True,
+        capture_output=True,
+    )
+    (whl,) = out.glob("pneumatic_gym-*.whl")
+    site = out / "site"
+    with zipfile.ZipFile(whl) as z:
+        z.extractall(site)
+    return site
+
+
+def _run(site: Path, code: str, cwd: Path) -> str:
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    env["PYTHONPATH"] = str(site)
+    proc = subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(code)], cwd=cwd, env=env, capture_output=True, text=True, timeout=600
+    )
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    return proc.stdout
+
+
+def test_wheel_holds_code_and_data_but_no_repository_folders(wheel_site):
+    top = {p.name for p in wheel_site.iterdir()}
+    assert {n for n in top if not n.endswith(".dist-info")} == {"pneumatic_gym"}
+    pkg = wheel_site / "pneumatic_gym"
+    for data in (
+        "control/gains/cascade.json",
+        "control/gains/pid.json",
+        "rl/configs/ppo.yml",
+        "data/paper_preset.json",
+    ):
+        assert (pkg / data).exists(), data
+    entry_points = next(wheel_site.glob("*.dist-info")).joinpath("entry_points.txt").read_text()
+    assert "pneumatic-gym = pneumatic_gym.commands:main" in entry_points
+
+
+def test_wheel_runs_baselines_benchmark_training_and_commands_outside_the_repo(wheel_site, tmp_path):
+    """One fresh interpreter (the numba kernels compile once for the unpacked wheel)."""
+    out = _run(
+        wheel_site,
+        f"""
+        import contextlib, io
+        import numpy as np
+        import pneumatic_gym
+        from pneumatic_gym.benchmark import compare
+        from pneumatic_gym.commands import COMMANDS, main as command
+        from pneumatic_gym.control import load_baseline
+
+        assert pneumatic_gym.__file__.startswith({str(wheel_site)!r}), pneumatic_gym.__file__
+
+        class Zero:  # a custom controller: SB3's predict on a batch of observations
+            def predict(self, obs, state=None, episode_start=None, deterministic=True):
+                return np.zeros((len(obs), 2), np.float32), None
+
+        env_id = "ServoPneumatic-v0"
+        agents = {{"cascade": load_baseline("cascade", env_id).agent, "mine": Zero()}}
+        result = compare(agents, env_id, n_per_kind=1, n_random_plants=0, n_steps=100)
+        agg = result["aggregate"]
+        print("strongest", result["strongest_baseline"], "n", len(result["rows"]["mine"]))
+        print("self", agg["cascade"]["normalized_to_strongest"]["rmse"], "mine", agg["mine"]["rmse"])
+
+        from pneumatic_gym.rl.train import main
+        model = main(["--algo", "ppo", "--runs-dir", {str(tmp_path / "runs")!r}, "--name", "w",
+                      "--total-timesteps", "64", "--n-envs", "2", "--set", "n_steps=32", "--set", "batch_size=32",
+                      "--eval-freq", "0", "--no-progress-bar"])
+
+        for name in COMMANDS:
+            buf = io.StringIO()
+            with contextlib.redirect_stdout(buf):
+                try:
+                    command([name, "--help"])
+                except SystemExit as exc:
+                    assert exc.code == 0, (name, exc.code)
+            assert "usage:" in buf.getvalue(), name
+        print("commands", len(COMMANDS))
+        """,
+        tmp_path,
+    )
+    fields = out.split()
+    assert fields[fields.index("strongest") + 1] == "cascade"  # the only classical baseline
+    assert int(fields[fields.index("n") + 1]) == 6  # one reference of each kind on the nominal plant
+    assert float(fields[fields.index("self") + 1]) == 1.0  # the cascade against itself
+    assert float(fields[fields.index("mine") + 1]) > 0.0  # shut valves do not track
+    assert (tmp_path / "runs" / "w" / "model.zip").exists()
+    assert f"commands {len(COMMANDS)}" in out
