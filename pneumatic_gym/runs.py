@@ -69,7 +69,7 @@ class StagedOutput:
         out: str | os.PathLike,
         overwrite: bool = False,
         option: str = "--out",
-        min_free_bytes: int = MIN_FREE_BYTES,
+        min_free_bytes: int | None = None,
     ):
         self.out, self.overwrite, self.option = Path(out), overwrite, option
         if self.out.exists() and not self.out.is_dir():

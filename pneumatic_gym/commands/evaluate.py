@@ -252,13 +252,13 @@ def _robustness(
     args: Args, env_id: str, agents: list, baseline_names: list[str], notes: list[str], staged: StagedOutput
 ) -> dict:
     """--grid: every agent on every cell of the grid (pneumatic_gym/benchmark/robustness_map.py)."""
-    from pneumatic_gym.benchmark import robustness_map as R
+    from pneumatic_gym.benchmark import robustness_map
     from pneumatic_gym.ray_backend import Engine, RayMissingError
     from pneumatic_gym.rl.loading import load_agent
 
     try:
-        nominal = R.nominal_params(env_id)
-        axes = [R.parse_axis(g, nominal) for g in args.grid]
+        nominal = robustness_map.nominal_params(env_id)
+        axes = [robustness_map.parse_axis(g, nominal) for g in args.grid]
         if len({a.field for a in axes}) < len(axes):
             raise ValueError(f"--grid {args.grid[0]!r} and {args.grid[1]!r}: the same field twice")
         engine = Engine(use_ray=args.ray, address=args.address, workers=args.workers)
@@ -274,9 +274,9 @@ def _robustness(
         {"name": a.name, "spec": s, "env_id": env_id, "gains_dir": args.gains_dir, "vecnormalize": vn.get(s)}
         for a, s in zip(agents, specs)
     ]
-    n_cells = len(R.cells(axes))
+    n_cells = len(robustness_map.cells(axes))
     print(f"robustness map: {len(entries)} agents x {n_cells} cells on {engine.describe()}", file=sys.stderr)
-    result = R.run_map(
+    result = robustness_map.run_map(
         entries,
         env_id,
         axes,
@@ -287,8 +287,8 @@ def _robustness(
         loader=load_agent,
     )
     result["notes"] = notes
-    _write(staged, ROBUSTNESS_FILES, lambda d: R.write_outputs(result, d, figures=args.figures))
-    print(R.markdown(result))
+    _write(staged, ROBUSTNESS_FILES, lambda d: robustness_map.write_outputs(result, d, figures=args.figures))
+    print(robustness_map.markdown(result))
     print(
         f"\n{result['n_cells']} evaluations in {result['wall_seconds']:.1f} s on {result['engine']}; "
         f"written to {staged.out}/ (robustness.json, robustness.csv, robustness_*.png)"

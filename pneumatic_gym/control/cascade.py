@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
-from . import cascade_kernel as K
+from . import cascade_kernel
 from .pid import unwrapped_env
 
 
@@ -113,35 +113,35 @@ class CascadeGains:
         return asdict(self)
 
     def vector(self) -> np.ndarray:
-        g = np.zeros(K.NG)
+        g = np.zeros(cascade_kernel.NG)
         g[
             [
-                K.G_OMEGA,
-                K.G_ZETA,
-                K.G_KI,
-                K.G_KF,
-                K.G_LEAD,
-                K.G_PREFILTER,
-                K.G_FRIC,
-                K.G_FRIC_T,
-                K.G_PMEAN,
-                K.G_KS,
-                K.G_TLEAD,
-                K.G_M0,
-                K.G_FORGET,
-                K.G_VEPS,
-                K.G_TV,
-                K.G_RAMP,
-                K.G_FKP,
-                K.G_FKI,
-                K.G_VAPP,
-                K.G_FKV,
-                K.G_KX,
-                K.G_FSCALE,
-                K.G_PUSH,
-                K.G_MFLOOR,
-                K.G_JUMP_LEAD,
-                K.G_KXD,
+                cascade_kernel.G_OMEGA,
+                cascade_kernel.G_ZETA,
+                cascade_kernel.G_KI,
+                cascade_kernel.G_KF,
+                cascade_kernel.G_LEAD,
+                cascade_kernel.G_PREFILTER,
+                cascade_kernel.G_FRIC,
+                cascade_kernel.G_FRIC_T,
+                cascade_kernel.G_PMEAN,
+                cascade_kernel.G_KS,
+                cascade_kernel.G_TLEAD,
+                cascade_kernel.G_M0,
+                cascade_kernel.G_FORGET,
+                cascade_kernel.G_VEPS,
+                cascade_kernel.G_TV,
+                cascade_kernel.G_RAMP,
+                cascade_kernel.G_FKP,
+                cascade_kernel.G_FKI,
+                cascade_kernel.G_VAPP,
+                cascade_kernel.G_FKV,
+                cascade_kernel.G_KX,
+                cascade_kernel.G_FSCALE,
+                cascade_kernel.G_PUSH,
+                cascade_kernel.G_MFLOOR,
+                cascade_kernel.G_JUMP_LEAD,
+                cascade_kernel.G_KXD,
             ]
         ] = [
             self.omega_rad_s,
@@ -240,17 +240,41 @@ def _discharge_coefficients(p) -> tuple[float, float]:
 def plant_constants(params, control_dt_s: float, max_current_a: float, force_task: bool) -> np.ndarray:
     """The nominal plant as the kernel's constant vector (SI)."""
     p = params
-    c = np.zeros(K.NC)
-    c[K.C_A1], c[K.C_A2], c[K.C_AR] = p.area_cap_m2, p.area_annulus_m2, p.area_rod_m2
-    c[K.C_PATM], c[K.C_PSUP] = p.ambient_pressure_pa, p.supply_pressure_pa
-    c[K.C_TSUP], c[K.C_TAMB] = p.supply_temperature_k, p.ambient_temperature_k
-    c[K.C_V01], c[K.C_V02], c[K.C_STROKE] = p.dead_volume_1_m3, p.dead_volume_2_m3, p.stroke_m
-    c[K.C_GAMMA], c[K.C_R] = p.heat_capacity_ratio, p.gas_constant_j_per_kg_k
-    c[K.C_CDIN], c[K.C_CDEX] = _discharge_coefficients(p)
-    c[K.C_RH], c[K.C_PW], c[K.C_NP] = p.port_radius_m, p.spool_half_width_m, p.port_count
-    c[K.C_KS], c[K.C_KSOL], c[K.C_IMAX] = p.spool_spring_n_per_m, p.solenoid_gain_n_per_a, max_current_a
-    c[K.C_MP], c[K.C_FC], c[K.C_SIG2] = p.moving_mass_kg, p.coulomb_friction_n, p.viscous_friction_n_s_per_m
-    c[K.C_DT], c[K.C_FORCE_TASK], c[K.C_BLAM] = control_dt_s, float(force_task), p.laminar_pressure_ratio
+    c = np.zeros(cascade_kernel.NC)
+    c[cascade_kernel.C_A1], c[cascade_kernel.C_A2], c[cascade_kernel.C_AR] = (
+        p.area_cap_m2,
+        p.area_annulus_m2,
+        p.area_rod_m2,
+    )
+    c[cascade_kernel.C_PATM], c[cascade_kernel.C_PSUP] = p.ambient_pressure_pa, p.supply_pressure_pa
+    c[cascade_kernel.C_TSUP], c[cascade_kernel.C_TAMB] = p.supply_temperature_k, p.ambient_temperature_k
+    c[cascade_kernel.C_V01], c[cascade_kernel.C_V02], c[cascade_kernel.C_STROKE] = (
+        p.dead_volume_1_m3,
+        p.dead_volume_2_m3,
+        p.stroke_m,
+    )
+    c[cascade_kernel.C_GAMMA], c[cascade_kernel.C_R] = p.heat_capacity_ratio, p.gas_constant_j_per_kg_k
+    c[cascade_kernel.C_CDIN], c[cascade_kernel.C_CDEX] = _discharge_coefficients(p)
+    c[cascade_kernel.C_RH], c[cascade_kernel.C_PW], c[cascade_kernel.C_NP] = (
+        p.port_radius_m,
+        p.spool_half_width_m,
+        p.port_count,
+    )
+    c[cascade_kernel.C_KS], c[cascade_kernel.C_KSOL], c[cascade_kernel.C_IMAX] = (
+        p.spool_spring_n_per_m,
+        p.solenoid_gain_n_per_a,
+        max_current_a,
+    )
+    c[cascade_kernel.C_MP], c[cascade_kernel.C_FC], c[cascade_kernel.C_SIG2] = (
+        p.moving_mass_kg,
+        p.coulomb_friction_n,
+        p.viscous_friction_n_s_per_m,
+    )
+    c[cascade_kernel.C_DT], c[cascade_kernel.C_FORCE_TASK], c[cascade_kernel.C_BLAM] = (
+        control_dt_s,
+        float(force_task),
+        p.laminar_pressure_ratio,
+    )
     return c
 
 
@@ -282,8 +306,8 @@ class CascadePolicy:
 
     def _alloc(self, n: int):
         self.n_envs = n
-        self.state = np.zeros((n, K.NS))
-        self.meas = np.zeros((n, K.M_PREVIEW + len(self.offsets)))
+        self.state = np.zeros((n, cascade_kernel.NS))
+        self.meas = np.zeros((n, cascade_kernel.M_PREVIEW + len(self.offsets)))
         self.actions = np.zeros((n, 2))
 
     def _measure(self, obs: np.ndarray) -> None:
@@ -291,11 +315,11 @@ class CascadePolicy:
             if key in self.layout:
                 self.meas[:, j] = obs[:, self.layout[key]].reshape(len(obs), -1)[:, 0] * self.scale[key]
         sl = self.layout["ref_preview"]
-        self.meas[:, K.M_PREVIEW :] = obs[:, sl] * self.scale["ref_preview"]
+        self.meas[:, cascade_kernel.M_PREVIEW :] = obs[:, sl] * self.scale["ref_preview"]
 
     def reset(self, mask=None):
         m = slice(None) if mask is None else np.asarray(mask, dtype=bool)
-        self.state[m, K.S_FRESH] = 0.0
+        self.state[m, cascade_kernel.S_FRESH] = 0.0
 
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
         obs = np.asarray(observation, dtype=np.float64)
@@ -308,7 +332,7 @@ class CascadePolicy:
         if episode_start is not None:
             start[:] = np.asarray(episode_start, dtype=bool).reshape(n)
         self._measure(obs2)
-        K.cascade_step(self.meas, start, self.state, self.g, self.c, self.offsets, self.actions)
+        cascade_kernel.cascade_step(self.meas, start, self.state, self.g, self.c, self.offsets, self.actions)
         act = self.actions.astype(np.float32)
         return (act[0].copy() if single else act.copy()), None
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from pneumatic_gym import ActuatorParams
-from pneumatic_gym.benchmark import robustness_map as R
+from pneumatic_gym.benchmark import robustness_map
 from pneumatic_gym.commands import evaluate
 
 NOMINAL = ActuatorParams.paper()
@@ -15,18 +15,21 @@ SMALL = ["--n-per-kind", "1", "--n-steps", "150", "--no-progress-bar"]
 
 
 def test_axis_absolute_and_multiples_of_the_nominal():
-    a = R.parse_axis("load_mass_kg=0:5:11", NOMINAL)
+    a = robustness_map.parse_axis("load_mass_kg=0:5:11", NOMINAL)
     assert a.values == tuple(0.5 * k for k in range(11)) and a.unit == "kg"
-    b = R.parse_axis("coulomb_friction_n=x0.5:x3:6", NOMINAL)
+    b = robustness_map.parse_axis("coulomb_friction_n=x0.5:x3:6", NOMINAL)
     assert np.allclose(b.values, np.linspace(0.5, 3.0, 6) * NOMINAL.coulomb_friction_n)
-    assert R.parse_axis("tube_length_m=0.5:0.5:1", NOMINAL).values == (0.5,)
+    assert robustness_map.parse_axis("tube_length_m=0.5:0.5:1", NOMINAL).values == (0.5,)
 
 
 def test_static_friction_follows_coulomb_as_in_the_randomizer():
     fc = 3 * NOMINAL.coulomb_friction_n  # above the nominal F_s
     assert fc > NOMINAL.static_friction_n
-    assert R.cell_params(NOMINAL, {"coulomb_friction_n": fc}) == {"coulomb_friction_n": fc, "static_friction_n": fc}
-    assert R.cell_params(NOMINAL, {"load_mass_kg": 1.0}) == {"load_mass_kg": 1.0}
+    assert robustness_map.cell_params(NOMINAL, {"coulomb_friction_n": fc}) == {
+        "coulomb_friction_n": fc,
+        "static_friction_n": fc,
+    }
+    assert robustness_map.cell_params(NOMINAL, {"load_mass_kg": 1.0}) == {"load_mass_kg": 1.0}
 
 
 @pytest.mark.parametrize(
@@ -42,7 +45,7 @@ def test_static_friction_follows_coulomb_as_in_the_randomizer():
 )
 def test_bad_axes_name_the_parameter_and_its_range(text, needles):
     with pytest.raises(ValueError) as exc:
-        R.parse_axis(text, NOMINAL)
+        robustness_map.parse_axis(text, NOMINAL)
     for n in needles:
         assert n in str(exc.value)
 

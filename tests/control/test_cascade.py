@@ -9,7 +9,7 @@ import pytest
 
 import pneumatic_gym  # noqa: F401
 from pneumatic_gym import ActuatorParams
-from pneumatic_gym.control import cascade_kernel as K
+from pneumatic_gym.control import cascade_kernel
 from pneumatic_gym.control.cascade import START, CascadeGains, CascadePolicy, plant_constants
 from pneumatic_gym.envs import task_of
 from pneumatic_gym.physics.orifice import gas_constants, iso6358_from_orifice, orifice_flow
@@ -64,7 +64,7 @@ def test_valve_inversion_reproduces_the_requested_flow(chamber_pa, frac):
     cap = _forward_flow(p, i_full if frac > 0 else -i_full, chamber_pa)
     assert port_area(xs_max, p.port_radius_m, p.spool_half_width_m, p.port_count) == pytest.approx(full)
     want = abs(frac) * abs(cap) * np.sign(frac)
-    i = K._valve_current(want, chamber_pa, c, gc, 1e-6)
+    i = cascade_kernel._valve_current(want, chamber_pa, c, gc, 1e-6)
     assert np.sign(i) == np.sign(frac)
     assert _forward_flow(p, i, chamber_pa) == pytest.approx(want, rel=1e-6)
 
@@ -72,57 +72,61 @@ def test_valve_inversion_reproduces_the_requested_flow(chamber_pa, frac):
 def test_valve_inversion_dead_band_and_ramp():
     p, c = _constants()
     gc = gas_constants(p.heat_capacity_ratio, p.laminar_pressure_ratio)
-    assert K._valve_current(0.0, 3e5, c, gc, 0.01) == 0.0
+    assert cascade_kernel._valve_current(0.0, 3e5, c, gc, 0.01) == 0.0
     edge_current = 2 * p.spool_spring_n_per_m * (p.spool_half_width_m - p.port_radius_m) / p.solenoid_gain_n_per_a
-    tiny = K._valve_current(1e-9, 3e5, c, gc, 0.01)
+    tiny = cascade_kernel._valve_current(1e-9, 3e5, c, gc, 0.01)
     assert 0.0 < tiny < edge_current  # inside the overlap: ramps to the port edge, opens nothing yet
     # a flow the pressures cannot drive (exhausting a chamber at ambient) opens fully that way
     xs_max = p.spool_half_width_m + p.port_radius_m
-    assert K._valve_current(-1e-6, p.ambient_pressure_pa, c, gc, 0.01) == pytest.approx(
+    assert cascade_kernel._valve_current(-1e-6, p.ambient_pressure_pa, c, gc, 0.01) == pytest.approx(
         -2 * p.spool_spring_n_per_m * xs_max / p.solenoid_gain_n_per_a
     )
 
 
 def test_rls_recovers_mass_friction_and_bias_from_exact_data():
-    st = np.zeros(K.NS)
+    st = np.zeros(cascade_kernel.NS)
     for a in range(3):
-        st[K.S_P + 4 * a] = 1e9  # a flat prior: RLS then equals least squares
+        st[cascade_kernel.S_P + 4 * a] = 1e9  # a flat prior: RLS then equals least squares
     m_true, fc_true, b_true = 0.7, 1.9, -0.4
     rng = np.random.default_rng(0)
     for _ in range(400):
         acc, v = rng.uniform(-20, 20), rng.uniform(-0.5, 0.5)
         phi = (acc, math.tanh(v / 0.01), 1.0)
-        K._rls(st, *phi, m_true * phi[0] + fc_true * phi[1] + b_true * phi[2], 1.0)
-    assert (st[K.S_M], st[K.S_FC], st[K.S_B]) == pytest.approx((m_true, fc_true, b_true), rel=1e-6, abs=1e-9)
+        cascade_kernel._rls(st, *phi, m_true * phi[0] + fc_true * phi[1] + b_true * phi[2], 1.0)
+    assert (st[cascade_kernel.S_M], st[cascade_kernel.S_FC], st[cascade_kernel.S_B]) == pytest.approx(
+        (m_true, fc_true, b_true), rel=1e-6, abs=1e-9
+    )
 
 
 def test_preview_interpolates_through_the_nodes():
-    meas = np.zeros(K.M_PREVIEW + 3)
-    meas[K.M_REF], meas[K.M_PREVIEW :] = 0.0, [1.0, 2.0, 5.0]
+    meas = np.zeros(cascade_kernel.M_PREVIEW + 3)
+    meas[cascade_kernel.M_REF], meas[cascade_kernel.M_PREVIEW :] = 0.0, [1.0, 2.0, 5.0]
     offsets = np.array([10, 20, 50])
-    assert [K._preview(meas, offsets, s) for s in (0.0, 5.0, 10.0, 15.0, 35.0, 80.0)] == pytest.approx(
+    assert [cascade_kernel._preview(meas, offsets, s) for s in (0.0, 5.0, 10.0, 15.0, 35.0, 80.0)] == pytest.approx(
         [0.0, 0.5, 1.0, 1.5, 3.5, 5.0]
     )
 
 
 def _meas_nodes(ref_now, nodes):
-    meas = np.zeros(K.M_PREVIEW + 3)
-    meas[K.M_REF], meas[K.M_PREVIEW :] = ref_now, nodes
+    meas = np.zeros(cascade_kernel.M_PREVIEW + 3)
+    meas[cascade_kernel.M_REF], meas[cascade_kernel.M_PREVIEW :] = ref_now, nodes
     return meas, np.array([10, 20, 50])
 
 
 def _target(ref_now, ref_prev, nodes, lead_steps, jump_lead_steps):
-    st = np.zeros(K.NS)
-    st[K.S_RPREV] = ref_prev
+    st = np.zeros(cascade_kernel.NS)
+    st[cascade_kernel.S_RPREV] = ref_prev
     meas, offsets = _meas_nodes(ref_now, nodes)
-    return K._target(meas, st, offsets, lead_steps, jump_lead_steps)
+    return cascade_kernel._target(meas, st, offsets, lead_steps, jump_lead_steps)
 
 
 def test_jump_lead_holds_a_held_reference_until_the_previewed_jump_is_that_close():
     # a jump between 20 and 50 steps ahead of a held level: held under a 15-step jump lead
     assert _target(0.0, 0.0, [0.0, 0.0, 1.0], 30.0, 15.0) == 0.0
     # once it lies within 20 steps (node 20 shows it) it enters as the plain preview does
-    assert _target(0.0, 0.0, [0.0, 1.0, 1.0], 30.0, 25.0) == K._preview(*_meas_nodes(0.0, [0.0, 1.0, 1.0]), 30.0)
+    assert _target(0.0, 0.0, [0.0, 1.0, 1.0], 30.0, 25.0) == cascade_kernel._preview(
+        *_meas_nodes(0.0, [0.0, 1.0, 1.0]), 30.0
+    )
     # a moving reference (changed since the last step) always takes the plain preview: sines keep their lead
     assert _target(0.1, 0.0, [0.2, 0.3, 0.6], 30.0, 0.0) == pytest.approx(0.4)
     # a jump lead at or above the preview lead is the plain preview (version 0.1)
@@ -211,15 +215,15 @@ def _push_kernel(ref_n=2.0):
     p = ActuatorParams.paper()
     c = plant_constants(p, 1e-3, 0.5, True)
     gains = CascadeGains(**{**START["force"], "approach_push": 1.0})
-    meas = np.zeros((1, K.M_PREVIEW + 1))
-    meas[0, K.M_P1] = meas[0, K.M_P2] = p.ambient_pressure_pa
-    meas[0, K.M_REF] = meas[0, K.M_PREVIEW] = ref_n
-    return meas, np.zeros((1, K.NS)), gains, c
+    meas = np.zeros((1, cascade_kernel.M_PREVIEW + 1))
+    meas[0, cascade_kernel.M_P1] = meas[0, cascade_kernel.M_P2] = p.ambient_pressure_pa
+    meas[0, cascade_kernel.M_REF] = meas[0, cascade_kernel.M_PREVIEW] = ref_n
+    return meas, np.zeros((1, cascade_kernel.NS)), gains, c
 
 
 def _step(meas, st, gains, c, start=False):
     act = np.zeros((1, 2))
-    K.cascade_step(meas, np.array([int(start)]), st, gains.vector(), c, np.array([10]), act)
+    cascade_kernel.cascade_step(meas, np.array([int(start)]), st, gains.vector(), c, np.array([10]), act)
 
 
 def test_push_approach_breakaway_force_grows_only_until_the_rod_moves():
@@ -227,37 +231,41 @@ def test_push_approach_breakaway_force_grows_only_until_the_rod_moves():
     _step(meas, st, gains, c, start=True)
     for _ in range(100):  # the rod stuck at x = 0: the breakaway integral of the ramp's lead grows
         _step(meas, st, gains, c)
-    held = st[0, K.S_INT]
-    assert held > 0 and st[0, K.S_MOVED] == 0
-    meas[0, K.M_X] = 2 * K.MOVE_M  # the rod breaks away
+    held = st[0, cascade_kernel.S_INT]
+    assert held > 0 and st[0, cascade_kernel.S_MOVED] == 0
+    meas[0, cascade_kernel.M_X] = 2 * cascade_kernel.MOVE_M  # the rod breaks away
     _step(meas, st, gains, c)
-    assert st[0, K.S_MOVED] == 1
-    frozen = st[0, K.S_INT]
+    assert st[0, cascade_kernel.S_MOVED] == 1
+    frozen = st[0, cascade_kernel.S_INT]
     for _ in range(100):  # moving, still behind the ramp: the breakaway force is held, no longer grows
         _step(meas, st, gains, c)
-    assert st[0, K.S_INT] == frozen and frozen >= held
-    b_hat = st[0, K.S_B]
-    meas[0, K.M_FORCE] = 1.5  # contact (> half the reference): the load carries on into the force integrator
+    assert st[0, cascade_kernel.S_INT] == frozen and frozen >= held
+    b_hat = st[0, cascade_kernel.S_B]
+    meas[0, cascade_kernel.M_FORCE] = (
+        1.5  # contact (> half the reference): the load carries on into the force integrator
+    )
     _step(meas, st, gains, c)
-    assert st[0, K.S_CONTACT] == 1
-    ef_dt = (st[0, K.S_RF] - 1.5) * 1e-3  # the contact law's first integration, the same step
-    assert st[0, K.S_INT] == pytest.approx((b_hat + gains.ki_n_per_m_s * frozen) / gains.force_ki_1_per_s + ef_dt)
+    assert st[0, cascade_kernel.S_CONTACT] == 1
+    ef_dt = (st[0, cascade_kernel.S_RF] - 1.5) * 1e-3  # the contact law's first integration, the same step
+    assert st[0, cascade_kernel.S_INT] == pytest.approx(
+        (b_hat + gains.ki_n_per_m_s * frozen) / gains.force_ki_1_per_s + ef_dt
+    )
 
 
 @pytest.mark.parametrize("contact_force_n", [0.0, 1.0])
 def test_push_approach_rls_takes_no_data_once_a_contact_force_shows(contact_force_n):
     meas, st, gains, c = _push_kernel(ref_n=10.0)
-    meas[0, K.M_V] = 0.1  # sliding: informative samples for the estimator
+    meas[0, cascade_kernel.M_V] = 0.1  # sliding: informative samples for the estimator
     _step(meas, st, gains, c, start=True)
-    theta0 = st[0, [K.S_M, K.S_FC, K.S_B]].copy()
-    meas[0, K.M_FORCE] = contact_force_n  # an impact (1 N, below the contact switch at 5 N) or free motion
+    theta0 = st[0, [cascade_kernel.S_M, cascade_kernel.S_FC, cascade_kernel.S_B]].copy()
+    meas[0, cascade_kernel.M_FORCE] = contact_force_n  # an impact (1 N, below the contact switch at 5 N) or free motion
     for k in range(20):
-        meas[0, K.M_V] = 0.1 + 0.01 * k  # accelerating, as at an impact
+        meas[0, cascade_kernel.M_V] = 0.1 + 0.01 * k  # accelerating, as at an impact
         _step(meas, st, gains, c)
-    theta = st[0, [K.S_M, K.S_FC, K.S_B]]
-    if contact_force_n > K.TOUCH_N:
+    theta = st[0, [cascade_kernel.S_M, cascade_kernel.S_FC, cascade_kernel.S_B]]
+    if contact_force_n > cascade_kernel.TOUCH_N:
         np.testing.assert_array_equal(theta, theta0)  # bias (and mass, friction) frozen at the impact
-        assert st[0, K.S_CONTACT] == 0  # still the approach: only the estimator is gated
+        assert st[0, cascade_kernel.S_CONTACT] == 0  # still the approach: only the estimator is gated
     else:
         assert np.abs(theta - theta0).max() > 0  # free motion: the estimator learns
 
@@ -274,9 +282,9 @@ def test_ramp_approach_is_unchanged_by_the_push_option():
 def _balanced_meas(p) -> np.ndarray:
     """A rod at rest at x = 0 with p1 = 3 bar and p2 balancing it: no pneumatic force, the valves
     work in their linear range."""
-    meas = np.zeros((1, K.M_PREVIEW + 1))
-    meas[0, K.M_P1] = 3e5
-    meas[0, K.M_P2] = (3e5 * p.area_cap_m2 - p.ambient_pressure_pa * p.area_rod_m2) / p.area_annulus_m2
+    meas = np.zeros((1, cascade_kernel.M_PREVIEW + 1))
+    meas[0, cascade_kernel.M_P1] = 3e5
+    meas[0, cascade_kernel.M_P2] = (3e5 * p.area_cap_m2 - p.ambient_pressure_pa * p.area_rod_m2) / p.area_annulus_m2
     return meas
 
 
@@ -286,12 +294,14 @@ def _position_action(mass_estimate_kg: float, floor: float) -> np.ndarray:
     c = plant_constants(p, 1e-3, 0.5, False)
     gains = CascadeGains(**{**START["position"], "mass_floor_frac": floor})
     meas = _balanced_meas(p)
-    meas[0, K.M_REF] = meas[0, K.M_PREVIEW] = 1e-3  # a 1 mm step: the law asks for an acceleration
-    st = np.zeros((1, K.NS))
+    meas[0, cascade_kernel.M_REF] = meas[0, cascade_kernel.M_PREVIEW] = (
+        1e-3  # a 1 mm step: the law asks for an acceleration
+    )
+    st = np.zeros((1, cascade_kernel.NS))
     _step(meas, st, gains, c, start=True)
-    st[0, K.S_M] = mass_estimate_kg  # the rod at rest: the RLS takes no data, the estimate stays
+    st[0, cascade_kernel.S_M] = mass_estimate_kg  # the rod at rest: the RLS takes no data, the estimate stays
     act = np.zeros((1, 2))
-    K.cascade_step(meas, np.array([0]), st, gains.vector(), c, np.array([10]), act)
+    cascade_kernel.cascade_step(meas, np.array([0]), st, gains.vector(), c, np.array([10]), act)
     return act
 
 
@@ -314,8 +324,8 @@ def test_valve_inversion_follows_iso6358_valves():
     c_map, _ = iso6358_from_orifice(p.inlet_discharge_coeff * full)
     iso = iso.replace(inlet_sonic_conductance_m3_per_s_pa=c_map, exhaust_sonic_conductance_m3_per_s_pa=1.5 * c_map)
     c = plant_constants(iso, 1e-3, 0.5, False)
-    assert c[K.C_CDIN] == pytest.approx(p.inlet_discharge_coeff, rel=1e-12)
-    assert c[K.C_CDEX] == pytest.approx(1.5 * p.inlet_discharge_coeff, rel=1e-12)
+    assert c[cascade_kernel.C_CDIN] == pytest.approx(p.inlet_discharge_coeff, rel=1e-12)
+    assert c[cascade_kernel.C_CDEX] == pytest.approx(1.5 * p.inlet_discharge_coeff, rel=1e-12)
     np.testing.assert_array_equal(plant_constants(p, 1e-3, 0.5, False), _constants(p)[1])  # c_d form: as before
 
 
@@ -326,11 +336,11 @@ def _moving_action(**gains) -> np.ndarray:
     c = plant_constants(p, 1e-3, 0.5, False)
     g = CascadeGains(**{**START["position"], "mass_floor_frac": 1.0, "mass_init_kg": p.moving_mass_kg, **gains})
     meas = _balanced_meas(p)
-    st = np.zeros((1, K.NS))
+    st = np.zeros((1, cascade_kernel.NS))
     _step(meas, st, g, c, start=True)
-    meas[0, K.M_V] = 5e-3
+    meas[0, cascade_kernel.M_V] = 5e-3
     act = np.zeros((1, 2))
-    K.cascade_step(meas, np.array([0]), st, g.vector(), c, np.array([10]), act)
+    cascade_kernel.cascade_step(meas, np.array([0]), st, g.vector(), c, np.array([10]), act)
     assert np.all(np.abs(act) < 1.0)  # not saturated: the damping term shows
     return act
 
