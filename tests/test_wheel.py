@@ -27,9 +27,20 @@ ROOT = Path(__file__).parents[1]
 @pytest.fixture(scope="module")
 def wheel_site(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("wheel")
-    src = out / "src"  # the tracked files only, so the build writes nothing into the checkout
+    src = out / "src"  # the files git would commit, so the build writes nothing into the checkout
     files = subprocess.run(
-        ["git", "-C", str(ROOT), "ls-files", "pyproject.toml", "README.md", "pneumatic_gym"],
+        [
+            "git",
+            "-C",
+            str(ROOT),
+            "ls-files",
+            "--cached",
+            "--others",
+            "--exclude-standard",
+            "pyproject.toml",
+            "README.md",
+            "pneumatic_gym",
+        ],
         check=True,
         capture_output=True,
         text=True,
