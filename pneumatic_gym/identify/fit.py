@@ -7,11 +7,11 @@ position residuals in % of the stroke, pressure residuals in % of p_sup, so 1 un
 the logarithm of a field whose search box is positive (a relative scale: friction, areas,
 coefficients span decades) and the field itself otherwise (e.g. a load mass from 0 kg).
 
-1. Global: scipy ``differential_evolution`` (seeded, Latin hypercube, the base point in
+1. Global (:func:`global_stage`): scipy ``differential_evolution`` (seeded, Latin hypercube, the base point in
    the population), the whole population simulated as one batch per generation.
-2. Local: scipy ``least_squares`` (trust-region reflective, bounded) on the residual
+2. Local (:func:`polish`): scipy ``least_squares`` (trust-region reflective, bounded) on the residual
    vector, its forward-difference Jacobian simulated as one batch.
-3. Uncertainty: Gauss-Newton covariance ``s^2 (J^T J)^-1`` at the optimum, ``s^2`` the
+3. Uncertainty (:func:`covariance`): Gauss-Newton covariance ``s^2 (J^T J)^-1`` at the optimum, ``s^2`` the
    residual variance inflated by the residuals' integrated autocorrelation time (samples
    at 1 kHz are not independent); a field is *not identifiable* from these logs when its
    relative std exceeds 50 % or it correlates beyond 0.95 with another fitted field.
@@ -19,9 +19,11 @@ coefficients span decades) and the field itself otherwise (e.g. a load mass from
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from scipy.optimize import differential_evolution, least_squares
@@ -277,74 +279,128 @@ def jacobian(prob: Problem, theta: np.ndarray, r0: np.ndarray, step: float = 1e-
     return ((rs - r0[None, :]) / h[:, None]).T
 
 
+@dataclass(frozen=True)
+class FitSettings:
+    """How :func:`fit` searches; every field is a keyword of :func:`fit` too."""
+
+    bounds: dict | None = None
+    """{field: (lo, hi)} [SI] search boxes replacing :func:`search_box`'s"""
+    seed: int = 0
+    """seed of the differential evolution: the fit is reproducible"""
+    maxiter: int = 30
+    """DE generations (0: no global stage, polish from the base)"""
+    popsize: int = 48
+    """DE population size: candidates per generation, simulated as one batch"""
+    polish_nfev: int = 30
+    """residual evaluations of least_squares"""
+    global_seconds: float | None = 6.0
+    """the global stage fits only the first this many seconds of each log (None: all): 4x cheaper
+    on 20 s logs, and the designed excitation repeats every 5 s, so the head holds every kind of
+    excitation; the polish and the uncertainty use the whole logs"""
+    delay_samples: int = 0
+    """known sensor delay [samples]: the simulation is shifted by it before the comparison"""
+    parallel: bool = False
+    """numba-parallel batches"""
+    verbose: bool = False
+    """print the DE generations"""
+
+    def __post_init__(self):
+        for name, lo in (("seed", 0), ("maxiter", 0), ("popsize", 1), ("polish_nfev", 1)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
+                raise ValueError(f"fit: {name} = {v!r}: valid integers >= {lo}")
+        g = self.global_seconds
+        if g is not None and not (isinstance(g, (int, float)) and math.isfinite(g) and g > 0):
+            raise ValueError(f"fit: global_seconds = {g!r}: valid a finite number of seconds > 0, or None (all)")
+
+
 def fit(
     logs: list[Log],
     base: ActuatorParams | None = None,
     names: list[str] | tuple[str, ...] | None = None,
-    *,
-    bounds: dict | None = None,
-    seed: int = 0,
-    maxiter: int = 30,
-    popsize: int = 48,
-    polish_nfev: int = 30,
-    global_seconds: float | None = 6.0,
-    delay_samples: int = 0,
-    parallel: bool = False,
-    verbose: bool = False,
+    settings: FitSettings | None = None,
+    **overrides: Any,
 ) -> FitResult:
     """Identify ``names`` (default :func:`default_fit` of the base) from ``logs`` starting from
-    ``base`` (default ``paper``).
-
-    maxiter: DE generations (0: no global stage, polish from ``base``); popsize: DE
-    population size (candidates per generation, one batch); polish_nfev: residual
-    evaluations of least_squares; global_seconds: the global stage fits only the first
-    this many seconds of each log (None: all), 4x cheaper on 20 s logs, and the
-    designed excitation repeats every 5 s, so the head holds every kind of excitation;
-    the polish and the uncertainty use the whole logs. seed makes the fit reproducible.
-    """
+    ``base`` (default ``paper``), searching as ``settings`` says; ``overrides`` replace fields of
+    the settings (``fit(logs, maxiter=0)`` is ``fit(logs, settings=FitSettings(maxiter=0))``)."""
+    s = dataclasses.replace(settings or FitSettings(), **overrides)
     base = ActuatorParams.paper() if base is None else base
-    names = default_fit(base) if names is None else names
+    names = list(default_fit(base) if names is None else names)
+    _check_logs(logs, s.delay_samples)
+    prob = Problem(list(logs), base, names, s.bounds, s.delay_samples, s.parallel)
+    heads = [lg if s.global_seconds is None else lg.head(s.global_seconds) for lg in logs]
+    glob = Problem(heads, base, names, s.bounds, s.delay_samples, s.parallel)
+    theta0 = prob.to_theta(np.array([getattr(base, n) for n in prob.names]))
+    t0 = time.time()
+    cost_base = float(prob.cost(theta0[None])[0])
+    best, cost_global = global_stage(glob, theta0, s, t0)
+    t1 = time.time()
+    ls = polish(prob, best, s.polish_nfev)
+    J = jacobian(prob, ls.x, ls.fun)
+    t2 = time.time()
+    fields_out, corr = _uncertainty(prob, ls.x, ls.fun, J, len(prob.names))
+    params = prob.params(ls.x)
+    return FitResult(
+        params=params,
+        fields=fields_out,
+        cost_global=cost_global,
+        cost_final=float(np.mean(ls.fun**2)),
+        rms=[rms_errors(lg, params, s.delay_samples) for lg in logs],
+        correlation=corr,
+        seconds_global=t1 - t0,
+        seconds_local=t2 - t1,
+        evaluations=prob.evaluations + glob.evaluations,
+        settings=_settings_record(prob, logs, s, cost_base, str(ls.message)),
+    )
+
+
+def _check_logs(logs: list[Log], delay_samples: int) -> None:
     if not logs:
         raise ValueError("fit: no logs")
     shortest = min(len(lg.t_s) for lg in logs)
     if not 0 <= delay_samples < shortest // 2:
         raise ValueError(f"delay_samples = {delay_samples!r}: valid [0, {shortest // 2 - 1}] samples")
-    prob = Problem(list(logs), base, list(names), bounds, delay_samples, parallel)
-    heads = [lg if global_seconds is None else lg.head(global_seconds) for lg in logs]
-    glob = Problem(heads, base, list(names), bounds, delay_samples, parallel)
-    d = len(prob.names)
-    theta0 = prob.to_theta(np.array([getattr(base, n) for n in prob.names]))
-    t0 = time.time()
-    cost_base = float(prob.cost(theta0[None])[0])
-    best = theta0
-    cost_global = float(glob.cost(theta0[None])[0])
-    if maxiter > 0:
-        gen = [0]
 
-        def cb(*_a, **_k):
-            gen[0] += 1
-            if verbose:
-                print(f"  DE gen {gen[0]:3d}  evaluations {glob.evaluations:6d}  {time.time() - t0:6.1f} s", flush=True)
 
-        de = differential_evolution(
-            lambda th: glob.cost(th.T),
-            bounds=list(zip(prob.lo, prob.hi)),
-            seed=seed,
-            maxiter=maxiter,
-            popsize=max(1, int(math.ceil(popsize / d))),
-            init="latinhypercube",
-            x0=theta0,
-            mutation=(0.5, 1.0),
-            recombination=0.7,
-            polish=False,
-            tol=0.0,
-            vectorized=True,
-            updating="deferred",
-            callback=cb,
-        )
-        if de.fun < cost_global:
-            best, cost_global = de.x, float(de.fun)
-    t1 = time.time()
+def global_stage(glob: Problem, theta0: np.ndarray, s: FitSettings, t0: float) -> tuple[np.ndarray, float]:
+    """(best fit coordinates, their cost on the logs' heads): differential evolution over the
+    search box with the base point ``theta0`` in its population; the base wins if DE finds nothing
+    better (and when ``s.maxiter`` is 0)."""
+    best, cost = theta0, float(glob.cost(theta0[None])[0])
+    if s.maxiter <= 0:
+        return best, cost
+    gen = [0]
+
+    def cb(*_a, **_k):
+        gen[0] += 1
+        if s.verbose:
+            print(f"  DE gen {gen[0]:3d}  evaluations {glob.evaluations:6d}  {time.time() - t0:6.1f} s", flush=True)
+
+    de = differential_evolution(
+        lambda th: glob.cost(th.T),
+        bounds=list(zip(glob.lo, glob.hi)),
+        seed=s.seed,
+        maxiter=s.maxiter,
+        popsize=max(1, int(math.ceil(s.popsize / len(glob.names)))),  # scipy's popsize is per dimension
+        init="latinhypercube",
+        x0=theta0,
+        mutation=(0.5, 1.0),
+        recombination=0.7,
+        polish=False,
+        tol=0.0,
+        vectorized=True,
+        updating="deferred",
+        callback=cb,
+    )
+    if de.fun < cost:
+        best, cost = de.x, float(de.fun)
+    return best, cost
+
+
+def polish(prob: Problem, start: np.ndarray, max_nfev: int):
+    """scipy ``least_squares`` (trust-region reflective, bounded) from ``start`` on the whole logs;
+    the Jacobian at a point reuses the residuals just computed there."""
     cache = {}
 
     def fun(th):
@@ -356,49 +412,38 @@ def fit(
         r0 = cache["r"] if "x" in cache and np.array_equal(cache["x"], th) else fun(th)
         return jacobian(prob, th, r0)
 
-    ls = least_squares(
+    return least_squares(
         fun,
-        np.clip(best, prob.lo, prob.hi),
+        np.clip(start, prob.lo, prob.hi),
         jac=jac,
         bounds=(prob.lo, prob.hi),
         method="trf",
         x_scale=1.0,
-        max_nfev=polish_nfev,
+        max_nfev=max_nfev,
         xtol=1e-6,
         ftol=1e-8,
     )
-    theta = ls.x
-    r = ls.fun
-    J = jacobian(prob, theta, r)
-    t2 = time.time()
-    fields_out, corr = _uncertainty(prob, theta, r, J, d)
-    params = prob.params(theta)
-    return FitResult(
-        params=params,
-        fields=fields_out,
-        cost_global=cost_global,
-        cost_final=float(np.mean(r**2)),
-        rms=[rms_errors(lg, params, delay_samples) for lg in logs],
-        correlation=corr,
-        seconds_global=t1 - t0,
-        seconds_local=t2 - t1,
-        evaluations=prob.evaluations + glob.evaluations,
-        settings=dict(
-            fields=prob.names,
-            seed=seed,
-            maxiter=maxiter,
-            popsize=popsize,
-            global_seconds=global_seconds,
-            polish_nfev=polish_nfev,
-            delay_samples=delay_samples,
-            logs=[lg.name for lg in logs],
-            base_cost=cost_base,
-            least_squares=str(ls.message),
-        ),
+
+
+def _settings_record(prob: Problem, logs: list[Log], s: FitSettings, cost_base: float, message: str) -> dict:
+    """What fit.json and report.md record of the settings."""
+    return dict(
+        fields=prob.names,
+        seed=s.seed,
+        maxiter=s.maxiter,
+        popsize=s.popsize,
+        global_seconds=s.global_seconds,
+        polish_nfev=s.polish_nfev,
+        delay_samples=s.delay_samples,
+        logs=[lg.name for lg in logs],
+        base_cost=cost_base,
+        least_squares=message,
     )
 
 
-def _uncertainty(prob: Problem, theta, r, J, d):
+def covariance(r: np.ndarray, J: np.ndarray, d: int) -> tuple[np.ndarray, np.ndarray]:
+    """(covariance (d, d) of the fit coordinates, their 1-sigma): ``s^2 (J^T J)^-1``, ``s^2`` the
+    residual variance inflated by the residuals' autocorrelation time."""
     m = len(r)
     tau = _autocorr_time(r)
     s2 = float(r @ r) / max(1, m - d) * tau
@@ -407,7 +452,23 @@ def _uncertainty(prob: Problem, theta, r, J, d):
     lam, vec = np.linalg.eigh(J.T @ J)
     lam = np.maximum(lam, 1e-12 * max(float(lam.max()), 1e-300))
     cov = s2 * (vec / lam) @ vec.T
-    std_th = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    return cov, np.sqrt(np.maximum(np.diag(cov), 0.0))
+
+
+def _verdict(prob: Problem, theta, i: int, rel: float, mc: float, j: int, corr_ij: float) -> str:
+    span = prob.hi[i] - prob.lo[i]
+    if min(theta[i] - prob.lo[i], prob.hi[i] - theta[i]) < 1e-3 * span:
+        return "at the search bound: widen it, or the logs do not constrain it"
+    if rel > REL_STD_LIMIT:
+        return "not identifiable from these logs (relative std > 50 %)"
+    if mc > CORR_LIMIT:
+        return f"not separable from {prob.names[j]} (correlation {corr_ij:+.2f}): only their combination"
+    return "identifiable"
+
+
+def _uncertainty(prob: Problem, theta, r, J, d):
+    """(one FieldResult per fitted field, correlation matrix) at the optimum ``theta``."""
+    cov, std_th = covariance(r, J, d)
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(std_th, std_th)
     corr = np.nan_to_num(corr)
@@ -422,15 +483,7 @@ def _uncertainty(prob: Problem, theta, r, J, d):
         c[i] = 0.0
         j = int(np.argmax(c)) if d > 1 else 0
         mc = float(c[j]) if d > 1 else 0.0
-        span = prob.hi[i] - prob.lo[i]
-        if min(theta[i] - prob.lo[i], prob.hi[i] - theta[i]) < 1e-3 * span:
-            verdict = "at the search bound: widen it, or the logs do not constrain it"
-        elif rel > REL_STD_LIMIT:
-            verdict = "not identifiable from these logs (relative std > 50 %)"
-        elif mc > CORR_LIMIT:
-            verdict = f"not separable from {prob.names[j]} (correlation {corr[i, j]:+.2f}): only their combination"
-        else:
-            verdict = "identifiable"
+        verdict = _verdict(prob, theta, i, rel, mc, j, corr[i, j])
         v_saved = float(getattr(saved, name))
         if v_saved != v:
             verdict += f"; the fit's value {v:.4g} was raised to F_c (F_s >= F_c)"
