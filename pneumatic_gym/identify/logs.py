@@ -1,7 +1,7 @@
 """Measurement logs of the rig: reading, writing and validating them (SI units throughout).
 
-A log is one row per sample at a fixed rate. CSV (header row, comma separated) or NPZ
-(one array per column) with the columns
+A log is one row per sample at a fixed rate. CSV (header row, comma separated, UTF-8 with or
+without the byte-order mark a spreadsheet export writes) or NPZ (one array per column) with the columns
 
 | column   | unit | required | meaning |
 |----------|------|----------|---------|
@@ -14,17 +14,20 @@ A log is one row per sample at a fixed rate. CSV (header row, comma separated) o
 | `f_ext_n`| N    | no       | external force on the rod, + opposes + motion |
 
 The checks catch the usual mistakes (mm instead of m, bar or gauge instead of absolute Pa,
-mA instead of A) with an error that names the column, the row and the valid range.
+mA instead of A, ms instead of s, a column given twice, a file that is not a log) with an error
+that names the column, the row and the valid range.
 """
 
 from __future__ import annotations
 
 import csv
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ..atomic import atomic_path
 from ..envs.task import MAX_CURRENT_A
 from ..params import ActuatorParams
 
@@ -34,6 +37,12 @@ COLUMNS = REQUIRED + OPTIONAL
 # MAX_CURRENT_A: the default valve current limit [A], the env's ``max_current_a``; a log beyond it is rejected
 TIME_JITTER = 0.01
 """Largest allowed relative deviation of a sample interval from the mean interval."""
+MAX_SAMPLE_DT_S = 0.1
+"""Largest plausible sample interval [s]: 20x the ~5 ms spool time constant, so a slower log shows
+no valve dynamics; a 1 kHz log with its time in ms reads 1 s per sample and fails this."""
+MAX_DURATION_S = 3600.0
+"""Longest plausible log [s]: one replay costs ~6 ms per candidate and simulated second (sim.py),
+so a fit's ~3000 candidates over an hour take days; a 20 s log with its time in ms reads 5.6 h."""
 
 
 class LogError(ValueError):
@@ -82,22 +91,42 @@ class Log:
 def read_log(path: str | Path, params: ActuatorParams | None = None, max_current_a: float = MAX_CURRENT_A) -> Log:
     """Read and validate a CSV or NPZ log (see the module doc for the columns)."""
     path = Path(path)
-    if not path.exists():
-        raise LogError(f"{path}: no such file")
-    if path.suffix.lower() == ".npz":
-        with np.load(path) as z:
-            raw = {k: np.asarray(z[k], dtype=np.float64).ravel() for k in z.files}
-    else:
-        raw = _read_csv(path)
+    if not path.is_file():
+        raise LogError(f"{path}: no such file" if not path.exists() else f"{path}: not a file")
+    raw = _read_npz(path) if path.suffix.lower() == ".npz" else _read_csv(path)
     return validate(raw, params, max_current_a, name=path.name)
 
 
+def _read_npz(path: Path) -> dict[str, np.ndarray]:
+    # np.load raises a zoo of errors on a damaged archive (zip, pickle, header, dtype): one message
+    try:
+        z = np.load(path, allow_pickle=False)
+        if not isinstance(z, np.lib.npyio.NpzFile):  # a .npy file renamed: one array, no column names
+            raise ValueError("one array, not an archive of named columns")
+        with z:
+            return {k: np.asarray(z[k], dtype=np.float64).ravel() for k in z.files}
+    except (OSError, ValueError, TypeError, EOFError, zipfile.BadZipFile) as exc:
+        raise LogError(
+            f"{path}: not a readable NPZ log ({type(exc).__name__}: {exc}); expected an archive of one "
+            f"numeric array per column, as np.savez(path, t_s=..., i1_a=..., ...) writes"
+        ) from None
+
+
 def _read_csv(path: Path) -> dict[str, np.ndarray]:
-    with open(path, newline="") as fh:
-        rows = [r for r in csv.reader(fh) if r and not r[0].lstrip().startswith("#")]
+    try:  # utf-8-sig: a spreadsheet's byte-order mark would otherwise glue itself to the first name
+        with open(path, newline="", encoding="utf-8-sig") as fh:
+            rows = [r for r in csv.reader(fh) if r and not r[0].lstrip().startswith("#")]
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise LogError(
+            f"{path}: not a CSV text file ({exc}); expected UTF-8 text with a header row of column names "
+            f"(an NPZ log needs the .npz suffix)"
+        ) from None
     if not rows:
         raise LogError(f"{path}: empty file")
     header = [h.strip() for h in rows[0]]
+    twice = sorted({h for h in header if header.count(h) > 1})
+    if twice:  # a dict would silently keep the last of them
+        raise LogError(f"{path}: column(s) {twice} appear more than once in the header; give each column once")
     data = {h: np.empty(len(rows) - 1) for h in header}
     for k, r in enumerate(rows[1:]):
         if len(r) != len(header):
@@ -146,6 +175,7 @@ def validate(
             f"{name}: t_s is not strictly increasing at data row {k + 1} "
             f"({cols['t_s'][k]:.9g} s -> {cols['t_s'][k + 1]:.9g} s)"
         )
+    _check_seconds(name, cols["t_s"], dt)
     mean = (cols["t_s"][-1] - cols["t_s"][0]) / (n - 1)
     dev = np.abs(dt - mean) / mean
     if np.any(dev > TIME_JITTER):
@@ -192,6 +222,21 @@ def validate(
     return Log(**cols, name=name)
 
 
+def _check_seconds(name: str, t: np.ndarray, dt: np.ndarray) -> None:
+    """LogError unless t_s looks like seconds: a plausible sample interval and length."""
+    med, span = float(np.median(dt)), float(t[-1] - t[0])
+    if med > MAX_SAMPLE_DT_S:
+        raise LogError(
+            f"{name}: t_s has a median sample interval of {med:.6g} s, more than {MAX_SAMPLE_DT_S:g} s; the time "
+            f"column must be in seconds (a 1 kHz log in ms reads 1 s per sample): divide it by 1000"
+        )
+    if span > MAX_DURATION_S:
+        raise LogError(
+            f"{name}: t_s spans {span:.6g} s ({span / 3600:.3g} h), more than {MAX_DURATION_S:g} s; the time "
+            f"column must be in seconds (a log in ms reads 1000x too long; sample interval {med:.6g} s)"
+        )
+
+
 def _range(name, col, v, lo, hi, unit, hint):
     bad = np.flatnonzero((v < lo) | (v > hi))
     if bad.size:
@@ -203,16 +248,17 @@ def _range(name, col, v, lo, hi, unit, hint):
 
 
 def write_log(log: Log, path: str | Path) -> Path:
-    """Write ``log`` as CSV (or NPZ if the suffix is .npz); returns the path."""
+    """Write ``log`` as CSV (or NPZ if the suffix is .npz), atomically; returns the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     cols = log.columns()
-    if path.suffix.lower() == ".npz":
-        np.savez(path, **cols)  # type: ignore[arg-type]  # numpy's stub types the first keyword
-        return path
-    with open(path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(list(cols))
-        for row in zip(*cols.values()):
-            w.writerow([f"{v:.9g}" for v in row])
+    with atomic_path(path) as tmp:  # the temporary name keeps the suffix: np.savez adds none
+        if path.suffix.lower() == ".npz":
+            np.savez(tmp, **cols)  # type: ignore[arg-type]  # numpy's stub types the first keyword
+        else:
+            with open(tmp, "w", newline="") as fh:
+                w = csv.writer(fh)
+                w.writerow(list(cols))
+                for row in zip(*cols.values()):
+                    w.writerow([f"{v:.9g}" for v in row])
     return path
