@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..atomic import atomic_path
 from ..params import ActuatorParams
 from .logs import MAX_CURRENT_A
 from .sim import closed_loop
@@ -32,6 +33,25 @@ DITHER_A = 0.06
 DITHER_HOLD_S = 0.02  # shortest PRBS hold: above the ~5 ms spool time constant
 LEVEL_FRACTION = 0.6  # reference levels within +-60 % of the half stroke
 STOP_BAND_M = 0.005
+LOOP_LIMIT = 0.9  # the loop's current stays within 90 % of the valve limit
+
+
+def dead_band_a(params: ActuatorParams) -> float:
+    """Steady current [A] below which one of the valves stays shut in some direction.
+
+    The spool settles at x_s = x_off + K_sol i / (2 k_s) and meters only beyond the overlap
+    |x_s| > p_w - R_h; the worse direction needs 2 k_s (p_w - R_h + |x_off|) / K_sol, and the play
+    hysteresis of width w holds the effective current w / 2 behind the command on a reversal."""
+    overlap = params.spool_half_width_m - params.port_radius_m + abs(params.spool_offset_m)
+    return (
+        2.0 * params.spool_spring_n_per_m * overlap / params.solenoid_gain_n_per_a + 0.5 * params.solenoid_hysteresis_a
+    )
+
+
+def min_current_a(params: ActuatorParams) -> float:
+    """Smallest ``max_current_a`` [A] whose loop limit opens both valves both ways: a design
+    below it never moves the plant (it stays at the exhaust state)."""
+    return dead_band_a(params) / LOOP_LIMIT
 
 
 @dataclass
@@ -47,6 +67,7 @@ class Design:
     at_stop_fraction: float  # share of samples within STOP_BAND_M of a stop (nominal plant)
 
     def write_csv(self, path) -> None:
+        """Write the columns ``t_s, i1_a, i2_a, x_ref_m, dither_a`` as CSV, atomically."""
         cols = {
             "t_s": self.t_s,
             "i1_a": self.i1_a,
@@ -54,9 +75,10 @@ class Design:
             "x_ref_m": self.x_ref_m,
             "dither_a": self.dither_a,
         }
-        np.savetxt(
-            path, np.column_stack(list(cols.values())), delimiter=",", header=",".join(cols), comments="", fmt="%.9g"
-        )
+        with atomic_path(path) as tmp:
+            np.savetxt(
+                tmp, np.column_stack(list(cols.values())), delimiter=",", header=",".join(cols), comments="", fmt="%.9g"
+            )
 
 
 def reference(duration_s: float, sample_dt_s: float, half_stroke_m: float, seed: int = 0):
@@ -93,9 +115,9 @@ def reference(duration_s: float, sample_dt_s: float, half_stroke_m: float, seed:
 
 def pd_controller(x_ref, dither, sample_dt_s, max_current_a=MAX_CURRENT_A, exhaust_s=EXHAUST_S):
     """controller(k, x, v) for :func:`sim.closed_loop`: exhaust both chambers for exhaust_s,
-    then i1 = -i2 = clip(KP e - KD v + dither) within 90 % of max_current_a."""
+    then i1 = -i2 = clip(KP e - KD v + dither) within LOOP_LIMIT (90 %) of max_current_a."""
     n0 = int(round(exhaust_s / sample_dt_s))
-    lim = 0.9 * max_current_a
+    lim = LOOP_LIMIT * max_current_a
 
     def ctrl(k, x, v):
         if k < n0:

@@ -1,14 +1,20 @@
-"""Outputs of an identification: params.json, fit.json, report.md and measured-vs-simulated figures."""
+"""Outputs of an identification: params.json, fit.json, report.md and measured-vs-simulated figures.
+
+Every file is written atomically (:mod:`pneumatic_gym.atomic`), and params.json last: a folder
+holds a params.json only once its report, fit.json, randomization.json and figures are complete,
+so a failed run never leaves a parameter set that ``ActuatorParams.load`` takes for a result.
+"""
 
 from __future__ import annotations
 
 import json
+import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
-from ..atomic import atomic_write_text
+from ..atomic import atomic_path, atomic_write_text
 from ..params import PARAMETER_TABLE, ActuatorParams
 from . import ranges as R
 from .fit import FitResult, rms_errors
@@ -135,9 +141,32 @@ def figure(log: Log, params: ActuatorParams, path: Path, base: ActuatorParams | 
     ax[n].legend(loc="upper right", fontsize=8)
     ax[0].set_title(log.name)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    with atomic_path(path) as tmp:  # the temporary name keeps .png: matplotlib reads the format off it
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
     return path
+
+
+PARAMS = "params.json"
+RANDOMIZATION = "randomization.json"
+
+
+def check_out_dir(out: str | Path) -> Path:
+    """Create the output folder ``out`` if needed and check that a file can be written there;
+    ``OSError`` with a message naming the folder otherwise (run before minutes of fitting)."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise OSError(f"{out}: exists and is not a folder; give a folder (new or existing) for the outputs")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:  # a parent that is a file, a read-only parent
+        raise OSError(f"{out}: cannot create the output folder ({exc.strerror or exc})") from None
+    try:  # a real write: access() says yes to root on a read-only mount
+        with tempfile.TemporaryFile(dir=out):
+            pass
+    except OSError as exc:
+        raise OSError(f"{out}: the output folder is not writable ({exc.strerror or exc})") from None
+    return out
 
 
 def write(
@@ -151,15 +180,28 @@ def write(
     randomization_k: float = R.K_SIGMA,
     randomization_floor: float = R.FLOOR,
 ) -> dict:
-    """Write params.json, randomization.json (:mod:`.ranges`), fit.json, report.md and one
-    fit_<log>.png per log into ``out``."""
+    """Write one fit_<log>.png per log, fit.json, report.md, randomization.json (:mod:`.ranges`)
+    and, last, params.json into ``out``."""
     ranges, rows = R.ranges_from_fit(res.fields, randomization_k, randomization_floor, params=res.params)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    res.params.save(out / "params.json")
-    R.save(ranges, out / "randomization.json")
+    for name in (PARAMS, RANDOMIZATION):  # a previous fit's: never paired with this run's report
+        (out / name).unlink(missing_ok=True)
     ho = [rms_errors(lg, res.params, res.settings["delay_samples"]) for lg in holdout_logs]
-    summary = {
+    summary = _summary(res, ho, rows, randomization_k, randomization_floor)
+    if figures:
+        for lg in list(logs) + list(holdout_logs):
+            figure(lg, res.params, out / f"fit_{Path(lg.name).stem}.png", base)
+    atomic_write_text(out / "fit.json", json.dumps(summary, indent=1, default=float) + "\n")
+    atomic_write_text(out / "report.md", markdown(res, ho, truth, (rows, randomization_k, randomization_floor)))
+    R.save(ranges, out / RANDOMIZATION)
+    res.params.save(out / PARAMS)  # last (see the module doc)
+    return summary
+
+
+def _summary(res: FitResult, ho: list[dict], rows: Sequence[RangeRow], k: float, floor: float) -> dict:
+    """fit.json."""
+    return {
         "fields": [f.__dict__ for f in res.fields],
         "rms": res.rms,
         "holdout_rms": ho,
@@ -170,16 +212,5 @@ def write(
         "settings": res.settings,
         "cost_global": res.cost_global,
         "cost_final": res.cost_final,
-        "randomization": {
-            "k_sigma": randomization_k,
-            "floor": randomization_floor,
-            "fields": [r.__dict__ for r in rows],
-        },
+        "randomization": {"k_sigma": k, "floor": floor, "fields": [r.__dict__ for r in rows]},
     }
-    atomic_write_text(out / "fit.json", json.dumps(summary, indent=1, default=float) + "\n")
-    atomic_write_text(out / "report.md", markdown(res, ho, truth, (rows, randomization_k, randomization_floor)))
-    if figures:
-        for lg in list(logs) + list(holdout_logs):
-            stem = Path(lg.name).stem
-            figure(lg, res.params, out / f"fit_{stem}.png", base)
-    return summary
