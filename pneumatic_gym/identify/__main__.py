@@ -1,177 +1,158 @@
-"""Command line of :mod:`pneumatic_gym.identify`.
+"""Command line of :mod:`pneumatic_gym.identify` (the same as ``pneumatic-gym identify``).
 
-    python -m pneumatic_gym.identify LOG.csv [LOG2.csv ...] --out DIR [--fit F1,F2] [--base paper|FILE.json]
-    python -m pneumatic_gym.identify --design OUT.csv [--duration-s 20] [--seed 0]
-    python -m pneumatic_gym.identify --synth OUT.csv [--duration-s 20] [--seed 1] [--no-pressures]
+    python -m pneumatic_gym.identify fit LOG.csv [LOG2.csv ...] --out DIR [--fit F1,F2] [--holdout A.csv,B.csv]
+        [--bounds FIELD=LO:HI,...] [--base paper|FILE.json] [--parallel] [--no-figures]
+    python -m pneumatic_gym.identify design OUT.csv [--duration-s 20] [--seed 0]
+    python -m pneumatic_gym.identify synth OUT.csv [--duration-s 20] [--seed 1] [--no-pressures]
 
-The first form writes DIR/params.json (load with ``ActuatorParams.load``), DIR/randomization.json
+fit writes DIR/params.json (load with ``ActuatorParams.load``), DIR/randomization.json
 (domain-randomization ranges from the fit's sigmas, for ``train.py --randomization``), DIR/fit.json,
 DIR/report.md and DIR/fit_<log>.png; ``--holdout`` logs are replayed and reported, not fitted.
+``python -m pneumatic_gym.identify SUBCOMMAND --help`` lists a subcommand's options.
 """
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
+from typing import NoReturn
 
+from .. import cli
 from ..params import ActuatorParams
-from .fit import DEFAULT_FIT, default_fit, fit
-from .logs import MAX_CURRENT_A, LogError, read_log, write_log
-from .ranges import FLOOR as RANDOMIZATION_FLOOR
-from .ranges import K_SIGMA as RANDOMIZATION_K
-from .ranges import check_settings
+from .args import DesignArgs, FitArgs, SynthArgs, fit_names, load_base, parse_bounds
+from .fit import FitResult, FitSettings, fit
+from .logs import Log, LogError, read_log, write_log
+from .report import check_out_dir
 
-
-def base_params(spec: str) -> ActuatorParams:
-    """A preset name (``paper``) or a JSON file written by ``ActuatorParams.save``."""
-    if spec == "paper":
-        return ActuatorParams.paper()
-    path = Path(spec)
-    if not path.exists():
-        raise SystemExit(f"--base {spec!r}: neither the preset 'paper' nor an existing JSON file")
-    return ActuatorParams.load(path)
-
-
-def _bounds(items: list[str]) -> dict:
-    out = {}
-    for it in items:
-        try:
-            name, rng = it.split("=")
-            lo, hi = (float(v) for v in rng.split(":"))
-        except ValueError:
-            raise SystemExit(f"--bounds {it!r}: expected FIELD=LO:HI in SI units") from None
-        out[name] = (lo, hi)
-    return out
+PROG = "python -m pneumatic_gym.identify"
+COMMANDS = {"fit": FitArgs, "design": DesignArgs, "synth": SynthArgs}
+BUDGET = 40
+"""DE generations and polish evaluations when a log has pressures; twice that for position-only
+logs, which converge slower (docs/identification.md, the validation)."""
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(
-        prog="python -m pneumatic_gym.identify",
-        description=__doc__.split("\n")[0],
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog=__doc__,
-    )
-    ap.add_argument("logs", nargs="*", type=Path, help="logs to fit (CSV or NPZ, SI columns)")
-    ap.add_argument("--out", type=Path, help="output folder of the fit")
-    ap.add_argument(
-        "--fit",
-        default=None,
-        help=f"comma-separated fields to fit (default: {','.join(DEFAULT_FIT)}; with valve_flow_model = 1 in the "
-        "base, the ISO 6358 conductances and critical ratios instead of the discharge coefficients)",
-    )
-    ap.add_argument("--base", default="paper", help="starting/fixed parameter set: 'paper' or a params JSON")
-    ap.add_argument("--bounds", nargs="*", default=[], metavar="FIELD=LO:HI", help="search box overrides [SI]")
-    ap.add_argument("--holdout", nargs="*", type=Path, default=[], help="logs to validate on (not fitted)")
-    ap.add_argument(
-        "--maxiter",
-        type=int,
-        default=None,
-        help="differential-evolution generations (0: local only; default 40, 80 if no log has pressures)",
-    )
-    ap.add_argument("--popsize", type=int, default=64, help="candidates per generation")
-    ap.add_argument(
-        "--polish-nfev",
-        type=int,
-        default=None,
-        help="least_squares evaluations (default 40, 80 if no log has pressures)",
-    )
-    ap.add_argument(
-        "--global-seconds",
-        type=float,
-        default=6.0,
-        help="the global stage fits the first this many seconds of each log (0: all)",
-    )
-    ap.add_argument("--seed", type=int, default=None, help="seed (fit: 0, design: 0, synth: 1)")
-    ap.add_argument("--delay-samples", type=int, default=0, help="known sensor delay [samples] to model")
-    ap.add_argument("--max-current-a", type=float, default=MAX_CURRENT_A, help="valve current limit [A]")
-    ap.add_argument("--parallel", action="store_true", help="numba-parallel batches (idle multi-core machines)")
-    ap.add_argument("--no-figures", action="store_true")
-    ap.add_argument(
-        "--randomization-k",
-        type=float,
-        default=RANDOMIZATION_K,
-        help="randomization.json: half-width of a fitted field's range in fit sigmas (default %(default)g)",
-    )
-    ap.add_argument(
-        "--randomization-floor",
-        type=float,
-        default=RANDOMIZATION_FLOOR,
-        help="randomization.json: smallest half-width relative to the fitted value, in [0, 1) (default %(default)g)",
-    )
-    ap.add_argument("--design", type=Path, metavar="OUT.csv", help="write an excitation design and exit")
-    ap.add_argument("--synth", type=Path, metavar="OUT.csv", help="write a synthetic log of the hidden plant and exit")
-    ap.add_argument("--duration-s", type=float, default=20.0, help="design/synth duration [s]")
-    ap.add_argument("--no-pressures", action="store_true", help="synth: position-only log")
-    a = ap.parse_args(argv)
-    base = base_params(a.base)
-    if a.design:
-        from .design import design
+    """``python -m pneumatic_gym.identify {fit,design,synth} ...``; 0 on success, exit 2 on bad input."""
+    name, args = cli.parse_subcommand(COMMANDS, argv, description=__doc__, prog=PROG)
+    if name == "fit":
+        return run_fit(args)
+    return run_design(args) if name == "design" else run_synth(args)
 
-        d = design(a.duration_s, seed=0 if a.seed is None else a.seed, params=base, max_current_a=a.max_current_a)
-        a.design.parent.mkdir(parents=True, exist_ok=True)
-        d.write_csv(a.design)
-        print(
-            f"wrote {a.design}: {a.duration_s:g} s, |i| <= {max(abs(d.i1_a).max(), abs(d.i2_a).max()):.3g} A, "
-            f"nominal plant within {1e3 * 0.005:g} mm of a stop {100 * d.at_stop_fraction:.1f} % of the time"
-        )
-        return 0
-    if a.synth:
-        from .synth import synth_log
 
-        seed = 1 if a.seed is None else a.seed
-        log = synth_log(duration_s=a.duration_s, seed=seed, pressures=not a.no_pressures, name=a.synth.name)
-        write_log(log, a.synth)
-        print(f"wrote {a.synth}: {a.duration_s:g} s of the hidden plant (pneumatic_gym.identify.synth)")
-        return 0
-    if not a.logs or a.out is None:
-        ap.error("give LOG files and --out DIR (or --design / --synth)")
-    try:  # before the fit, which takes minutes
-        check_settings(a.randomization_k, a.randomization_floor, ("--randomization-k", "--randomization-floor"))
-    except ValueError as exc:
-        ap.error(str(exc))
+def refuse(command: str, message: str, code: int = 2) -> NoReturn:
+    """An error in argparse's form, without a traceback: 2 for bad input, 1 for a failed write."""
+    print(f"{PROG} {command}: error: {message}", file=sys.stderr)
+    raise SystemExit(code)
+
+
+# ------------------------------------------------------------------------------------ fit
+def run_fit(a: FitArgs) -> int:
+    t0 = time.time()
+    base = load_base(a.base)  # FitArgs checked it
+    logs, holdout = read_logs(a, base)
+    out = output_folder(a.out, "fit")  # before the fit: minutes lost to an unwritable folder otherwise
+    res = fit_logs(a, base, logs)
+    write_outputs(a, out, res, logs, holdout, base)
+    print((out / "report.md").read_text())
+    print(f"wrote {out}/params.json, randomization.json, report.md, fit.json ({time.time() - t0:.0f} s)")
+    return 0
+
+
+def read_logs(a: FitArgs, base: ActuatorParams) -> tuple[list[Log], list[Log]]:
+    """(fitted logs, held-out logs), validated against the base plant and the current limit."""
     try:
         logs = [read_log(p, base, a.max_current_a) for p in a.logs]
-        holdout = [read_log(p, base, a.max_current_a) for p in a.holdout]
+        holdout = [read_log(p, base, a.max_current_a) for p in a.holdout_logs()]
     except LogError as exc:
-        raise SystemExit(f"error: {exc}") from None
-    names = list(default_fit(base)) if a.fit is None else [n.strip() for n in a.fit.split(",") if n.strip()]
-    budget = 40 if any(lg.has_pressures for lg in logs) else 80  # position-only fits converge slower (docs)
-    a.maxiter = budget if a.maxiter is None else a.maxiter
-    a.polish_nfev = budget if a.polish_nfev is None else a.polish_nfev
-    t0 = time.time()
-    try:
-        res = fit(
-            logs,
-            base,
-            names,
-            bounds=_bounds(a.bounds),
-            seed=0 if a.seed is None else a.seed,
-            maxiter=a.maxiter,
-            popsize=a.popsize,
-            polish_nfev=a.polish_nfev,
-            global_seconds=a.global_seconds or None,
-            delay_samples=a.delay_samples,
-            parallel=a.parallel,
-            verbose=True,
-        )
-    except ValueError as exc:
-        raise SystemExit(f"error: {exc}") from None
-    from .report import write
+        refuse("fit", str(exc))
+    return logs, holdout
 
-    write(
-        a.out,
-        res,
-        logs,
-        holdout,
-        base=base,
-        figures=not a.no_figures,
-        randomization_k=a.randomization_k,
-        randomization_floor=a.randomization_floor,
+
+def output_folder(path: str, command: str) -> Path:
+    try:
+        return check_out_dir(path)
+    except OSError as exc:
+        refuse(command, f"--out {exc}")
+
+
+def fit_settings(a: FitArgs, logs: list[Log], names: list[str]) -> FitSettings:
+    budget = BUDGET if any(lg.has_pressures for lg in logs) else 2 * BUDGET
+    return FitSettings(
+        bounds=parse_bounds(a.bounds, names),
+        seed=a.seed,
+        maxiter=budget if a.maxiter is None else a.maxiter,
+        popsize=a.popsize,
+        polish_nfev=budget if a.polish_nfev is None else a.polish_nfev,
+        global_seconds=a.global_seconds or None,
+        delay_samples=a.delay_samples,
+        parallel=a.parallel,
+        verbose=True,
     )
-    print((a.out / "report.md").read_text())
-    print(f"wrote {a.out}/params.json, randomization.json, report.md, fit.json ({time.time() - t0:.0f} s)")
+
+
+def fit_logs(a: FitArgs, base: ActuatorParams, logs: list[Log]) -> FitResult:
+    names = fit_names(a.fit, base)
+    try:
+        return fit(logs, base, names, fit_settings(a, logs, names))
+    except ValueError as exc:  # what depends on the logs: a --delay-samples beyond half the shortest log
+        refuse("fit", str(exc))
+
+
+def write_outputs(a: FitArgs, out: Path, res: FitResult, logs: list[Log], holdout: list[Log], base) -> None:
+    from .report import write  # matplotlib: imported only once a fit is done
+
+    try:
+        write(
+            out,
+            res,
+            logs,
+            holdout,
+            base=base,
+            figures=a.figures,
+            randomization_k=a.randomization_k,
+            randomization_floor=a.randomization_floor,
+        )
+    except OSError as exc:  # disk full, folder removed meanwhile: params.json comes last, so none was written
+        refuse("fit", f"writing {out} failed ({exc}); no params.json was written", code=1)
+
+
+# ---------------------------------------------------------------------------- design, synth
+def output_file(path: str, command: str) -> Path:
+    """The file to write, its folder created and checked writable."""
+    p = Path(path)
+    if p.is_dir():
+        refuse(command, f"{path}: is a folder; give the name of the CSV file to write")
+    output_folder(str(p.parent), command)
+    return p
+
+
+def run_design(a: DesignArgs) -> int:
+    from .design import STOP_BAND_M, design
+
+    path = output_file(a.out, "design")
+    d = design(a.duration_s, seed=a.seed, params=load_base(a.base), max_current_a=a.max_current_a)
+    try:
+        d.write_csv(path)
+    except OSError as exc:
+        refuse("design", f"writing {path} failed ({exc})", code=1)
+    print(
+        f"wrote {path}: {a.duration_s:g} s, |i| <= {max(abs(d.i1_a).max(), abs(d.i2_a).max()):.3g} A, "
+        f"nominal plant within {1e3 * STOP_BAND_M:g} mm of a stop {100 * d.at_stop_fraction:.1f} % of the time"
+    )
+    return 0
+
+
+def run_synth(a: SynthArgs) -> int:
+    from .synth import synth_log
+
+    path = output_file(a.out, "synth")
+    log = synth_log(duration_s=a.duration_s, seed=a.seed, pressures=a.pressures, name=path.name)
+    try:
+        write_log(log, path)
+    except OSError as exc:
+        refuse("synth", f"writing {path} failed ({exc})", code=1)
+    print(f"wrote {path}: {a.duration_s:g} s of the hidden plant (pneumatic_gym.identify.synth)")
     return 0
 
 

@@ -151,7 +151,7 @@ def test_design_is_safe_on_nominal_and_hidden_plants(tmp_path):
         assert max(np.abs(d.i1_a).max(), np.abs(d.i2_a).max()) <= limit
         assert d.at_stop_fraction < 0.05
         assert np.ptp(d.x_nominal_m) > 0.2 * plant.stroke_m  # it moves: informative
-    assert identify_main(["--design", str(tmp_path / "d.csv"), "--duration-s", "1"]) == 0
+    assert identify_main(["design", str(tmp_path / "d.csv"), "--duration-s", "1"]) == 0
     head = (tmp_path / "d.csv").read_text().splitlines()[0]
     assert head == "t_s,i1_a,i2_a,x_ref_m,dither_a"
 
@@ -239,11 +239,12 @@ def test_option_fields_are_identified_from_logs():
 # ---------------------------------------------------------------- CLI and train.py
 def test_cli_synth_identify_then_train_uses_the_fitted_nominal(tmp_path):
     log = tmp_path / "rig.csv"
-    assert identify_main(["--synth", str(log), "--duration-s", "1.5", "--seed", "4"]) == 0
+    assert identify_main(["synth", str(log), "--duration-s", "1.5", "--seed", "4"]) == 0
     out = tmp_path / "ident"
     assert (
         identify_main(
             [
+                "fit",
                 str(log),
                 "--out",
                 str(out),
@@ -350,8 +351,7 @@ def test_cli_synth_identify_then_train_uses_the_fitted_nominal(tmp_path):
             "0",
             "--checkpoint-freq",
             "0",
-            "--progress-bar",
-            "false",
+            "--no-progress-bar",
         ]
     )
     saved = yaml.safe_load((tmp_path / "runs" / "t" / "config.yaml").read_text())
@@ -382,8 +382,8 @@ def test_cli_synth_identify_then_train_uses_the_fitted_nominal(tmp_path):
 @pytest.mark.parametrize(("flag", "value"), [("--randomization-k", "0"), ("--randomization-floor", "1.5")])
 def test_cli_names_a_bad_randomization_setting_before_fitting(tmp_path, capsys, flag, value):
     log = tmp_path / "rig.csv"
-    assert identify_main(["--synth", str(log), "--duration-s", "0.2", "--seed", "1"]) == 0
+    assert identify_main(["synth", str(log), "--duration-s", "0.2", "--seed", "1"]) == 0
     with pytest.raises(SystemExit):
-        identify_main([str(log), "--out", str(tmp_path / "out"), flag, value])
+        identify_main(["fit", str(log), "--out", str(tmp_path / "out"), flag, value])
     assert f"{flag} = {value}" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()  # refused before the fit wrote anything
