@@ -63,7 +63,7 @@ class Args:
     workers: int | None = None
     """CPUs of the local Ray instance (default: all cores)"""
     nominal_params: str | None = None
-    """ActuatorParams JSON (e.g. DIR/params.json of python -m pneumatic_gym.identify) as the suite's nominal plant: every plant of the suite is built around it and the baselines take it as their model (a residual policy's baseline keeps the nominal it was trained around); warns for gains and policies tuned on another nominal (default: the paper preset)"""
+    """ActuatorParams JSON (e.g. DIR/params.json of python -m pneumatic_gym.identify fit) as the suite's nominal plant: every plant of the suite is built around it and the baselines take it as their model (a residual policy's baseline keeps the nominal it was trained around); warns for gains and policies tuned on another nominal (default: the paper preset)"""
 
     def __post_init__(self):
         from pneumatic_gym.envs import ENV_IDS

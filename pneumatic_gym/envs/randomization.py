@@ -260,7 +260,7 @@ def ranges_from_dict(data, where: str = "ranges") -> RandomizationRanges:
 
 
 def load_ranges(path: Path | str) -> RandomizationRanges:
-    """A randomization JSON file (e.g. the ``randomization.json`` of ``python -m pneumatic_gym.identify``)."""
+    """A randomization JSON file (e.g. the ``randomization.json`` of ``python -m pneumatic_gym.identify fit``)."""
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"{path}: no such randomization file")

@@ -70,10 +70,10 @@ class Args:
     suite_steps: int | None = None
     """sweep: control steps per benchmark-suite scenario when scoring each trial (default: the episode length; 0 = no suite scores)"""
     nominal_params: str | None = None
-    """ActuatorParams JSON (e.g. from python -m pneumatic_gym.identify) as the envs' nominal plant; the
+    """ActuatorParams JSON (e.g. from python -m pneumatic_gym.identify fit) as the envs' nominal plant; the
     domain randomization draws around it (config key: env_kwargs.nominal_params, a dict or a JSON path)"""
     randomization: str | None = None
-    """RandomizationRanges JSON (e.g. the randomization.json of python -m pneumatic_gym.identify: ranges from
+    """RandomizationRanges JSON (e.g. the randomization.json of python -m pneumatic_gym.identify fit: ranges from
     the fit's sigmas) as the envs' domain-randomization ranges; fields it leaves out keep their defaults
     (config key: env_kwargs.ranges, a dict or a JSON path)"""
 
