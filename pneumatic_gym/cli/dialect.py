@@ -64,12 +64,12 @@ def _is_machine_path(value: Any) -> bool:
 
 
 def help_text(doc: str, default: Any) -> str:
-    """The field's docstring with its default appended once (see the module docstring)."""
-    if "default" in doc.lower() or default is None or default == () or _is_machine_path(default):
-        return doc
-    if isinstance(default, bool):
-        return f"{doc} (default: {'on' if default else 'off'})"
-    return f"{doc} (default: {default})"
+    """The field's docstring with its default appended once (see the module docstring); ``%`` is
+    escaped, since argparse formats help strings with it."""
+    if not ("default" in doc.lower() or default in (None, (), "") or _is_machine_path(default)):
+        shown = ("on" if default else "off") if isinstance(default, bool) else default
+        doc = f"{doc} (default: {shown})"
+    return doc.replace("%", "%%")
 
 
 def _optional(conv):
@@ -85,10 +85,17 @@ def add_fields(p: argparse.ArgumentParser, cls) -> None:
         doc = docs.get(f.name, "")
         if f.metadata.get("positional"):
             many = typing.get_origin(hints[f.name]) is tuple
-            p.add_argument(f.name, nargs="+" if many else None, metavar=f.name.upper(), help=doc)
+            p.add_argument(f.name, nargs="+" if many else None, metavar=f.name.upper(), help=help_text(doc, None))
             continue
         if typing.get_origin(hints[f.name]) is tuple:  # repeatable; None when not given
-            p.add_argument(flag, dest=f.name, action="append", default=None, metavar="STR", help=doc + " (repeatable)")
+            p.add_argument(
+                flag,
+                dest=f.name,
+                action="append",
+                default=None,
+                metavar="STR",
+                help=help_text(doc + " (repeatable)", None),
+            )
             continue
         tp, optional = _base_type(hints[f.name])
         factory: Any = f.default_factory
@@ -107,7 +114,7 @@ def add_fields(p: argparse.ArgumentParser, cls) -> None:
 def build_parser(cls, description: str | None = None, prog: str | None = None) -> argparse.ArgumentParser:
     """The parser of the dataclass ``cls`` (what :func:`parse` uses; tests read it)."""
     p = argparse.ArgumentParser(
-        prog=prog, description=description or (cls.__doc__ or "").strip(), formatter_class=_Formatter
+        prog=prog, description=description or inspect.cleandoc(cls.__doc__ or ""), formatter_class=_Formatter
     )
     add_fields(p, cls)
     return p
@@ -141,10 +148,12 @@ def build_subparsers(
     """A parser with one subcommand per ``{name: Args dataclass}``."""
     p = argparse.ArgumentParser(prog=prog, description=description, formatter_class=_Formatter)
     sub = p.add_subparsers(dest="_command", required=True, metavar="{" + ",".join(commands) + "}")
+    p.subcommand_parsers = {}  # type: ignore[attr-defined]  # name -> its parser, for its own usage errors
     for name, cls in commands.items():
-        doc = (cls.__doc__ or "").strip()
+        doc = inspect.cleandoc(cls.__doc__ or "")
         sp = sub.add_parser(name, help=doc.split("\n")[0], description=doc, formatter_class=_Formatter)
         add_fields(sp, cls)
+        p.subcommand_parsers[name] = sp  # type: ignore[attr-defined]
     return p
 
 
@@ -153,4 +162,4 @@ def parse_subcommand(commands: dict[str, type], argv=None, description: str | No
     p = build_subparsers(commands, description, prog)
     ns = vars(p.parse_args(argv))
     name = ns.pop("_command")
-    return name, _instance(commands[name], ns, p)
+    return name, _instance(commands[name], ns, p.subcommand_parsers[name])  # type: ignore[attr-defined]
