@@ -9,9 +9,9 @@ simulated value, tolerance band and pass/fail (``table.md``, ``table.json``).
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -20,6 +20,7 @@ matplotlib.use("Agg")  # files only, no display
 import matplotlib.pyplot as plt  # noqa: E402
 
 import pneumatic_gym as pg  # noqa: E402
+from pneumatic_gym import cli  # noqa: E402
 from pneumatic_gym.paper import figures as F  # noqa: E402
 
 GROUPS = {"ad": "abcd", "eh": "efgh", "il": "ijkl"}
@@ -37,6 +38,16 @@ LABELS = {
     "k": "(k) +250 N hit, pressurized",
     "l": "(l) -250 N hit, pressurized",
 }
+
+
+@dataclass
+class Args:
+    """Reproduce the paper's simulations (a)-(l): figures and table."""
+
+    out: str = "results/paper"
+    """output folder of fig_*.png, table.md and table.json"""
+
+
 # display units for the table: SI unit -> (scale, shown unit)
 DISPLAY = {"s": (1e3, "ms"), "Pa": (1e-6, "MPa"), "m": (1e3, "mm"), "m/s": (1.0, "m/s"), "-": (1.0, "-")}
 
@@ -94,10 +105,9 @@ def table_markdown(rows: list[dict]) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--out", type=Path, default=Path("results/paper"), help="output folder")
-    args = ap.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
+    args = cli.parse(Args, argv, description=__doc__, prog="python -m pneumatic_gym.paper")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
     params = pg.ActuatorParams.paper()
     trajs = F.run_paper(params)
     half = 0.5 * params.stroke_m
@@ -109,13 +119,13 @@ def main(argv=None) -> int:
         "il": "Elasticity, pressurized (p1 = p_sup, p2 = 815707 Pa): (i)-(l)",
     }
     for name, keys in GROUPS.items():
-        plot_group(trajs, keys, titles[name], args.out / f"fig_{name}.png")
+        plot_group(trajs, keys, titles[name], out / f"fig_{name}.png")
     md = table_markdown(rows)
-    (args.out / "table.md").write_text(md)
+    (out / "table.md").write_text(md)
     clean = [{k: (v if not isinstance(v, float) or math.isfinite(v) else None) for k, v in r.items()} for r in rows]
-    (args.out / "table.json").write_text(json.dumps(dict(figures=clean, extras=extras), indent=1))
+    (out / "table.json").write_text(json.dumps(dict(figures=clean, extras=extras), indent=1))
     print(md)
-    print(f"figures and table written to {args.out}/")
+    print(f"figures and table written to {out}/")
     return 0
 
 

@@ -11,12 +11,44 @@ nominal ActuatorParams, randomization on/off, the simulator fingerprint) and the
 
 from __future__ import annotations
 
-import argparse
 import json
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
 
 import gymnasium as gym
 import numpy as np
+
+from pneumatic_gym import cli
+
+
+@dataclass
+class Args:
+    """Record a classical baseline's episodes as a Minari dataset."""
+
+    controller: str = "pid"
+    """baseline registry name (pneumatic_gym/control/baselines.py)"""
+    env_id: str = "ServoPneumatic-v0"
+    """task: ServoPneumatic-v0 or ServoPneumaticForce-v0"""
+    episodes: int = 10
+    """episodes to record, reset seeds --seed, --seed + 1, ..."""
+    seed: int = 0
+    """reset seed of the first episode"""
+    dataset_id: str | None = None
+    """Minari dataset id (default: pneumatic_gym/<task>/<controller>-v0)"""
+    max_episode_steps: int | None = None
+    """control steps per episode (default: the registered episode length)"""
+
+    def __post_init__(self):
+        from pneumatic_gym.control.baselines import BASELINES
+        from pneumatic_gym.envs import ENV_IDS
+
+        if self.controller not in BASELINES:
+            raise ValueError(f"--controller {self.controller!r}: valid {list(BASELINES)}")
+        if self.env_id not in ENV_IDS:
+            raise ValueError(f"--env-id {self.env_id!r}: valid {list(ENV_IDS)}")
+        if self.episodes < 1:
+            raise ValueError(f"--episodes = {self.episodes}: must be >= 1")
+        if self.max_episode_steps is not None and self.max_episode_steps < 1:
+            raise ValueError(f"--max-episode-steps = {self.max_episode_steps}: must be >= 1")
 
 
 def export(
@@ -82,14 +114,7 @@ def export(
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--controller", default="pid", help="baseline registry name (pneumatic_gym/control/baselines.py)")
-    ap.add_argument("--env-id", default="ServoPneumatic-v0")
-    ap.add_argument("--episodes", type=int, default=10)
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--dataset-id", default=None, help="default pneumatic_gym/<task>/<controller>-v0")
-    ap.add_argument("--max-episode-steps", type=int, default=None)
-    a = ap.parse_args(argv)
+    a = cli.parse(Args, argv, description=__doc__, prog="python -m pneumatic_gym.rl.minari_export")
     ds = export(a.controller, a.env_id, a.episodes, a.seed, a.dataset_id, a.max_episode_steps)
     print(f"{ds.spec.dataset_id}: {ds.total_episodes} episodes, {ds.total_steps} steps")
     return ds
