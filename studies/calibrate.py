@@ -16,9 +16,9 @@ and the per-figure report under "calibration".
 
 from __future__ import annotations
 
-import argparse
 import json
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 if __package__ in (None, ""):  # studies/ is a folder of the checkout, not an installed package
@@ -28,6 +28,7 @@ import numpy as np
 from scipy.optimize import differential_evolution, minimize
 
 import pneumatic_gym as pg
+from pneumatic_gym import cli
 from pneumatic_gym.paper import figures as F
 from studies import preset_io
 from studies import space as S
@@ -71,39 +72,53 @@ class Evaluator:
         return obj
 
 
+@dataclass
+class Args:
+    """Calibrate the paper preset: differential evolution, then a bounded Powell polish."""
+
+    maxiter: int = 50
+    """DE generations"""
+    popsize: int = 7
+    """DE population per parameter"""
+    seed: int = 2
+    """seed of the DE search"""
+    out: str = "runs/calibration"
+    """folder of the archive (archive.npz, meta.json) and the reports"""
+    preset: bool = True
+    """rewrite pneumatic_gym/data/paper_preset.json with the best set"""
+    polish_evals: int = 1200
+    """evaluations per Powell round"""
+    polish_rounds: int = 2
+    """Powell restarts from the best"""
+    polish_only: bool = False
+    """skip DE: run the Powell stage from the archive (and meta.json) in --out"""
+    report_only: bool = False
+    """skip the search: re-evaluate the best set of an existing archive in --out"""
+    ray: bool = False
+    """evaluate each DE generation's candidates in parallel as Ray tasks (scipy then updates the population once per generation: another, equally seeded, search path)"""
+    address: str | None = None
+    """Ray cluster to attach to (auto or HEAD:6379); implies --ray"""
+    workers: int | None = None
+    """CPUs of the local Ray instance (default: all cores)"""
+
+    def __post_init__(self):
+        for k in ("maxiter", "popsize", "polish_evals"):
+            if getattr(self, k) < 1:
+                raise ValueError(f"--{k.replace('_', '-')} = {getattr(self, k)}: must be >= 1")
+        if self.polish_rounds < 0:
+            raise ValueError(f"--polish-rounds = {self.polish_rounds}: must be >= 0")
+        if self.workers is not None and self.workers < 1:
+            raise ValueError(f"--workers = {self.workers}: must be >= 1")
+
+
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--maxiter", type=int, default=50, help="DE generations")
-    ap.add_argument("--popsize", type=int, default=7, help="DE population per parameter")
-    ap.add_argument("--seed", type=int, default=2)
-    ap.add_argument("--out", type=Path, default=Path("runs/calibration"))
-    ap.add_argument("--no-preset", action="store_true", help="do not rewrite paper_preset.json")
-    ap.add_argument("--polish-evals", type=int, default=1200, help="evaluations per Powell round")
-    ap.add_argument("--polish-rounds", type=int, default=2, help="Powell restarts from the best")
-    ap.add_argument(
-        "--polish-only",
-        action="store_true",
-        help="skip DE: run the Powell stage from the archive (and meta.json) in --out",
-    )
-    ap.add_argument(
-        "--report-only",
-        action="store_true",
-        help="skip the search: re-evaluate the best set of an existing archive in --out",
-    )
-    ap.add_argument(
-        "--ray",
-        action="store_true",
-        help="evaluate each DE generation's candidates in parallel as Ray tasks (scipy then updates "
-        "the population once per generation: another, equally seeded, search path)",
-    )
-    ap.add_argument("--address", default=None, help="Ray cluster to attach to (auto or HEAD:6379); implies --ray")
-    ap.add_argument("--workers", type=int, default=None, help="CPUs of the local Ray instance (default: all cores)")
-    args = ap.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
+    args = cli.parse(Args, argv, description=__doc__, prog="python -m studies.calibrate")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
     if args.report_only:
-        return finish(args.out, write=not args.no_preset)
+        return finish(out, write=args.preset)
     if args.polish_only:
-        return polish(args.out, args.polish_evals, args.polish_rounds, write=not args.no_preset)
+        return polish(out, args.polish_evals, args.polish_rounds, write=args.preset)
     ev = Evaluator()
     t0 = time.time()
     gen = [0]
@@ -148,8 +163,8 @@ def main(argv=None) -> int:
         de_seconds=round(time.time() - t0, 1),
         de_message=str(res.message),
     )
-    save(args.out, ev, meta)
-    return polish(args.out, args.polish_evals, args.polish_rounds, write=not args.no_preset)
+    save(out, ev, meta)
+    return polish(out, args.polish_evals, args.polish_rounds, write=args.preset)
 
 
 def save(out: Path, ev: Evaluator, meta: dict) -> None:

@@ -1,6 +1,6 @@
 """Held-out scores of cascade gains, for design decisions made before the suite.
 
-    python -m studies.heldout shipped=pneumatic_gym/control/gains/cascade.json other=/tmp/gains/cascade.json
+    python -m studies.heldout shipped=pneumatic_gym/control/gains/cascade.json other=runs/tune/cascade.json
     python -m studies.heldout --env-id ServoPneumatic-v0 shipped=pneumatic_gym/control/gains/cascade.json
 
 Three sets, neither the tuner's (reset seeds 0-23) nor the suite's (pneumatic_gym/benchmark/suite.py):
@@ -14,14 +14,41 @@ gains file (its entry for the env id) or a plain gains dict.
 
 from __future__ import annotations
 
-import argparse
 import json
 import warnings
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from pneumatic_gym import cli
+
 ENV_ID = "ServoPneumaticForce-v0"
 """The default task (the script began as the force approach's evidence)."""
+
+
+@dataclass
+class Args:
+    """Held-out scores (validation set and the two training-box corners) of cascade gains."""
+
+    gains: tuple[str, ...] = field(default=(), metadata=cli.POSITIONAL)
+    """NAME=PATH of a gains file or gains dict (JSON), one or more"""
+    n_val: int = 120
+    """validation episodes (reset seeds 7000, 7001, ...)"""
+    n_corner: int = 12
+    """episodes per corner (development seeds 6000, 6001, ...)"""
+    env_id: str = ENV_ID
+    """task: ServoPneumatic-v0 or ServoPneumaticForce-v0"""
+
+    def __post_init__(self):
+        from pneumatic_gym.envs import ENV_IDS
+
+        bad = [g for g in self.gains if "=" not in g]
+        if bad:
+            raise ValueError(f"GAINS {bad}: each must be NAME=PATH")
+        if self.n_val < 1 or self.n_corner < 1:
+            raise ValueError(f"--n-val and --n-corner must be >= 1, got {self.n_val}, {self.n_corner}")
+        if self.env_id not in ENV_IDS:
+            raise ValueError(f"--env-id {self.env_id!r}: valid {list(ENV_IDS)}")
 
 
 def episode_sets(n_val: int = 120, n_corner: int = 12, env_id: str = ENV_ID) -> dict:
@@ -73,12 +100,7 @@ def score(gains: dict, sets: dict, env_id: str = ENV_ID) -> dict:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("gains", nargs="+", help="NAME=PATH of a gains file or gains dict (JSON)")
-    ap.add_argument("--n-val", type=int, default=120)
-    ap.add_argument("--n-corner", type=int, default=12)
-    ap.add_argument("--env-id", default=ENV_ID, help="task (default %(default)s)")
-    args = ap.parse_args(argv)
+    args = cli.parse(Args, argv, description=__doc__, prog="python -m studies.heldout")
     warnings.filterwarnings("ignore")
     sets = episode_sets(args.n_val, args.n_corner, args.env_id)
     res = {}

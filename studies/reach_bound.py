@@ -26,13 +26,29 @@ the first of them.
 
 from __future__ import annotations
 
-import argparse
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
+from pneumatic_gym import cli
+
 PREVIEW_S = 0.05  # the env's longest preview offset (50 control steps of 1 ms)
 N_PRESSURE_GRID = 6  # mean-pressure levels tried for the rest state before a jump
+
+
+@dataclass
+class Args:
+    """Reach bound of the position suite (full drive from rest) beside the agents' scores."""
+
+    scenarios: str = "results/benchmark/scenarios.csv"
+    """per-scenario CSV of python evaluate.py"""
+    agents: str = "cascade"
+    """comma-separated agents of that CSV to compare; the bound's ratio is to the first"""
+
+    def __post_init__(self):
+        if not all(a.strip() for a in self.agents.split(",")):
+            raise ValueError(f"--agents {self.agents!r}: a comma-separated list of agent names, none empty")
 
 
 def _full_drive(params, x0_m: float, duration_s: float, direction: int, p1_pa=None, p2_pa=None, dt_s=1e-3):
@@ -92,10 +108,7 @@ def main(argv=None) -> int:
     from pneumatic_gym.benchmark.suite import build_suite
     from pneumatic_gym.envs import MAX_EPISODE_STEPS
 
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--scenarios", default="results/benchmark/scenarios.csv", help="evaluate.py per-scenario CSV")
-    ap.add_argument("--agents", default="cascade", help="comma-separated agents of that CSV to compare")
-    args = ap.parse_args(argv)
+    args = cli.parse(Args, argv, description=__doc__, prog="python -m studies.reach_bound")
     dt = 1e-3
     rows = []
     for sc in build_suite("ServoPneumatic-v0"):

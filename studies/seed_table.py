@@ -7,13 +7,14 @@ and mean +- std per training config (agent names ``<config>_s<seed>``).
 
 from __future__ import annotations
 
-import argparse
 import json
 import re
 from collections import defaultdict
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from pneumatic_gym import cli
 from pneumatic_gym.envs import task_of
 
 COLS = (
@@ -23,6 +24,14 @@ COLS = (
     ("action_smoothness", "mean abs du", 1.0),
     ("air_consumption_kg", "air [g]", 1e3),
 )
+
+
+@dataclass
+class Args:
+    """Per-seed table and mean +- std per training config of an evaluate.py summary."""
+
+    summary: str = field(default="", metadata=cli.POSITIONAL)
+    """summary.json written by evaluate.py"""
 
 
 def table(summary: dict) -> str:
@@ -64,9 +73,7 @@ def table(summary: dict) -> str:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("summary", help="summary.json written by evaluate.py")
-    args = ap.parse_args(argv)
+    args = cli.parse(Args, argv, description=__doc__, prog="python -m studies.seed_table")
     with open(args.summary) as fh:
         print(table(json.load(fh)))
 

@@ -15,13 +15,37 @@ window counts it. The suite itself is unchanged (SUITE_VERSION 1).
 
 from __future__ import annotations
 
-import argparse
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
+from pneumatic_gym import cli
+
 BINS_S = ((0.0, 0.2), (0.2, 0.4), (0.4, 0.8), (0.8, math.inf))
 SS_FRACTION = 0.2  # the share of a segment that pneumatic_gym.benchmark.metrics.step_metrics scores
+
+
+@dataclass
+class Args:
+    """Steady-state error of the suite's step segments, binned by hold length."""
+
+    env_id: str = "ServoPneumatic-v0"
+    """task: ServoPneumatic-v0 or ServoPneumaticForce-v0"""
+    agents: str = "pid,cascade"
+    """comma-separated baselines or policy folders"""
+    before_jump_ms: int = 30
+    """left out before a next jump [ms] (the cascade's lead)"""
+
+    def __post_init__(self):
+        from pneumatic_gym.envs import ENV_IDS
+
+        if self.env_id not in ENV_IDS:
+            raise ValueError(f"--env-id {self.env_id!r}: valid {list(ENV_IDS)}")
+        if not all(a.strip() for a in self.agents.split(",")):
+            raise ValueError(f"--agents {self.agents!r}: a comma-separated list of agents, none empty")
+        if self.before_jump_ms < 0:
+            raise ValueError(f"--before-jump-ms = {self.before_jump_ms}: must be >= 0")
 
 
 def segment_errors(trace: dict, key: str, dt_s: float, cut_steps: int = 0) -> list[tuple[float, float]]:
@@ -61,6 +85,7 @@ def table(rows: dict[str, list[tuple[float, float]]], unit: str, scale: float) -
 
 
 def main(argv=None) -> int:
+    args = cli.parse(Args, argv, description=__doc__, prog="python -m studies.ss_by_segment")
 
     import pneumatic_gym  # noqa: F401  (registers the envs)
     from pneumatic_gym.benchmark.rollout import rollout
@@ -68,11 +93,6 @@ def main(argv=None) -> int:
     from pneumatic_gym.envs import MAX_EPISODE_STEPS, control_dt_s, task_of
     from pneumatic_gym.rl.loading import load_agent
 
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--env-id", default="ServoPneumatic-v0")
-    ap.add_argument("--agents", default="pid,cascade", help="comma-separated baselines or policy folders")
-    ap.add_argument("--before-jump-ms", type=int, default=30, help="left out before a next jump (the cascade's lead)")
-    args = ap.parse_args(argv)
     force = task_of(args.env_id) == "force"
     key, unit, scale = ("force_n", "N", 1.0) if force else ("x_m", "mm", 1e3)
     scenarios = build_suite(args.env_id)
