@@ -10,16 +10,42 @@ Python overhead per step (env time minus kernel time).
 
 from __future__ import annotations
 
-import argparse
 import time
+from dataclasses import dataclass
 
 import gymnasium as gym
 import numpy as np
 
 import pneumatic_gym  # noqa: F401  (registers the envs)
+from pneumatic_gym import cli
 from pneumatic_gym import layout as L
 from pneumatic_gym.envs import ENV_IDS, env_id_of
 from pneumatic_gym.integrator import advance
+
+TASKS = sorted(set(ENV_IDS.values()))
+
+
+@dataclass
+class Args:
+    """Env throughput at 1 ms control: kernel, single env, bare env, no-op kernel, batched env."""
+
+    steps: int = 20000
+    """control steps of each single-env measurement"""
+    num_envs: int = 256
+    """envs of the batched env (make_vec)"""
+    vec_steps: int = 200
+    """batched steps of each make_vec measurement"""
+    task: str = "position"
+    """task: position or force"""
+    cpu_time: bool = False
+    """time with process_time (robust on a shared machine; sums threads for the batch)"""
+
+    def __post_init__(self):
+        if self.task not in TASKS:
+            raise ValueError(f"--task {self.task!r}: valid {TASKS}")
+        for k in ("steps", "num_envs", "vec_steps"):
+            if getattr(self, k) < 1:
+                raise ValueError(f"--{k.replace('_', '-')} = {getattr(self, k)}: must be >= 1")
 
 
 def _actions(n, shape, seed=0):
@@ -90,18 +116,8 @@ def bench_vec(task, n_envs, steps, parallel=None):
     return rate
 
 
-def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--steps", type=int, default=20000)
-    ap.add_argument("--num-envs", type=int, default=256)
-    ap.add_argument("--vec-steps", type=int, default=200)
-    ap.add_argument("--task", choices=sorted(set(ENV_IDS.values())), default="position")
-    ap.add_argument(
-        "--cpu-time",
-        action="store_true",
-        help="time with process_time (robust on a shared machine; sums threads for the batch)",
-    )
-    a = ap.parse_args()
+def main(argv=None):
+    a = cli.parse(Args, argv, description=__doc__, prog="python -m bench.bench_env")
     global _clock
     _clock = time.process_time if a.cpu_time else time.perf_counter
     env_id = env_id_of(a.task)

@@ -7,13 +7,14 @@ current sine through the dead band and saturation; best of repeats, interleaved)
 
 from __future__ import annotations
 
-import argparse
 import time
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
 
 import pneumatic_gym as pg
+from pneumatic_gym import cli
 from pneumatic_gym import layout as L
 from pneumatic_gym.integrator import advance
 from pneumatic_gym.state import empty_history, initial_state
@@ -32,6 +33,22 @@ VARIANTS = {
 }
 
 
+@dataclass
+class Args:
+    """Cost of each physical option of advance, as a ratio to the default model."""
+
+    seconds: float = 2.0
+    """simulated seconds per run"""
+    repeats: int = 5
+    """interleaved repeats; the best of them counts"""
+
+    def __post_init__(self):
+        if not self.seconds >= 0.01:
+            raise ValueError(f"--seconds = {self.seconds}: must be >= 0.01 s (ten control intervals)")
+        if self.repeats < 1:
+            raise ValueError(f"--repeats = {self.repeats}: must be >= 1")
+
+
 def run_once(p: pg.ActuatorParams, seconds: float) -> float:
     """Wall seconds per simulated second."""
     n_sub = int(round(CTRL_S / H_S))
@@ -45,10 +62,7 @@ def run_once(p: pg.ActuatorParams, seconds: float) -> float:
 
 
 def main(argv=None) -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per run")
-    ap.add_argument("--repeats", type=int, default=5)
-    a = ap.parse_args(argv)
+    a = cli.parse(Args, argv, description=__doc__, prog="python -m bench.bench_options")
     warnings.simplefilter("ignore")
     params = {k: pg.ActuatorParams.paper().replace(**v) for k, v in VARIANTS.items()}
     for p in params.values():

@@ -17,14 +17,16 @@ Markdown to stdout; JSON to ``<out>/bench_ray.json``; figure ``<out>/bench_ray.p
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
+
+from pneumatic_gym import cli
 
 PPO_BENCH = {
     "n_envs": 8,
@@ -37,6 +39,16 @@ PPO_BENCH = {
     "policy_kwargs": {"net_arch": [32, 32], "activation_fn": "tanh"},
 }
 """A small PPO config: the sweep measures the engine, not the learning."""
+
+
+@dataclass
+class Args:
+    """Speed-up of the Ray engine with 1 and 2 workers, and its per-task overhead."""
+
+    quick: bool = False
+    """small map and short runs (~3 min)"""
+    out: str = "results/bench"
+    """folder of bench_ray.json and bench_ray.png"""
 
 
 def _noop(x):
@@ -110,10 +122,8 @@ def seed_sweep(workers: int | None, quick: bool, root: Path, tag: str) -> tuple[
 
 
 def main(argv=None) -> dict:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="small map and short runs (~3 min)")
-    ap.add_argument("--out", type=Path, default=Path("results/bench"))
-    args = ap.parse_args(argv)
+    args = cli.parse(Args, argv, description=__doc__, prog="python -m bench.bench_ray")
+    out = Path(args.out)
     import ray
 
     from pneumatic_gym.ray_backend import Engine, init_ray
@@ -158,9 +168,9 @@ def main(argv=None) -> dict:
     for k in ("map", "sweep"):
         res[k]["speedup_2_vs_1"] = res[k]["ray_1"] / res[k]["ray_2"]
     res["load_avg_end"] = os.getloadavg()
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "bench_ray.json").write_text(json.dumps(res, indent=1))
-    figure(res, args.out / "bench_ray.png")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "bench_ray.json").write_text(json.dumps(res, indent=1))
+    figure(res, out / "bench_ray.png")
     print(markdown(res))
     return res
 

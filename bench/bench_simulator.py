@@ -18,13 +18,13 @@ Markdown to stdout, JSON to ``--out`` (default results/bench).
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import platform
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +32,7 @@ import numpy as np
 import pneumatic_gym as pg
 from bench.pymodel import check_against_kernel
 from bench.scipy_baseline import run_scenario
+from pneumatic_gym import cli
 from pneumatic_gym import layout as L
 from pneumatic_gym.integrator import advance, advance_batch
 from pneumatic_gym.params import pack_batch
@@ -141,11 +142,18 @@ def import_time(reps=3):
     return min(run() for _ in range(reps))
 
 
+@dataclass
+class Args:
+    """Throughput, accuracy and start-up of the numba kernels vs scipy's solve_ivp."""
+
+    quick: bool = False
+    """short runs (smoke test of the benchmark)"""
+    out: str = "results/bench"
+    """folder of the JSON results"""
+
+
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="short runs (smoke test of the benchmark)")
-    ap.add_argument("--out", default="results/bench")
-    a = ap.parse_args(argv)
+    a = cli.parse(Args, argv, description=__doc__, prog="python -m bench.bench_simulator")
     q = a.quick
     P = pg.ActuatorParams.paper()
     h = pg.DEFAULT_DT_S

@@ -10,13 +10,27 @@ are printed). Used on ``summary.json`` of ``evaluate.py`` and ``table.json`` of
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from pneumatic_gym import cli
+
 DEFAULT_IGNORE = ("created", "what", "notes", "description", "note")
+
+
+@dataclass
+class Args:
+    """Compare two JSON result files number by number (exit 0 when identical, 1 otherwise)."""
+
+    before: str = field(default="", metadata=cli.POSITIONAL)
+    """the reference JSON file"""
+    after: str = field(default="", metadata=cli.POSITIONAL)
+    """the JSON file to compare with it"""
+    ignore: str = ",".join(DEFAULT_IGNORE)
+    """comma-separated keys to skip"""
 
 
 def differences(a: Any, b: Any, ignore: set[str], path: str = "") -> list[str]:
@@ -34,14 +48,10 @@ def differences(a: Any, b: Any, ignore: set[str], path: str = "") -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("before", type=Path)
-    ap.add_argument("after", type=Path)
-    ap.add_argument("--ignore", default=",".join(DEFAULT_IGNORE), help="comma-separated keys to skip")
-    args = ap.parse_args(argv)
+    args = cli.parse(Args, argv, description=__doc__, prog="python -m bench.compare_results")
     diffs = differences(
-        json.loads(args.before.read_text()),
-        json.loads(args.after.read_text()),
+        json.loads(Path(args.before).read_text()),
+        json.loads(Path(args.after).read_text()),
         set(filter(None, args.ignore.split(","))),
     )
     for d in diffs[:20]:

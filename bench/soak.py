@@ -11,7 +11,6 @@ non-positive pressures, and the rod outside its stroke. The goal is zero. Not a 
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import time
@@ -21,12 +20,42 @@ import gymnasium as gym
 import numpy as np
 
 import pneumatic_gym  # noqa: F401  (registers the ids)
+from pneumatic_gym import cli
 from pneumatic_gym.envs import ENV_IDS, env_id_of
 from pneumatic_gym.envs.randomization import SCALE, RandomizationRanges
 from pneumatic_gym.envs.task import TaskSpec
 
 SCALED = SCALE
 """The scale ranges ``*U(a,b)`` that ``--widen`` stretches: all of them, from the randomization."""
+
+
+TASKS = sorted(set(ENV_IDS.values()))
+
+
+@dataclasses.dataclass
+class Args:
+    """Soak: many env steps across the randomization space under adversarial actions; counts failures."""
+
+    steps: int = 10_000_000
+    """total env steps (all sub-envs)"""
+    num_envs: int = 256
+    """sub-envs of the batched env"""
+    task: str = "position"
+    """task: position or force"""
+    widen: float = 1.0
+    """stretch every scale range *U(a,b) to *U(a/k, b*k) by this factor k >= 1"""
+    seed: int = 0
+    """reset seed and seed of the action programs"""
+    out: str = "results/soak"
+    """folder of soak_<task>_w<widen>.json"""
+
+    def __post_init__(self):
+        if self.task not in TASKS:
+            raise ValueError(f"--task {self.task!r}: valid {TASKS}")
+        if self.steps < 1 or self.num_envs < 1 or not self.widen >= 1.0:
+            raise ValueError(
+                f"--steps and --num-envs must be >= 1 and --widen >= 1, got {self.steps}, {self.num_envs}, {self.widen}"
+            )
 
 
 def widened(k: float) -> RandomizationRanges:
@@ -50,17 +79,8 @@ def adversarial_actions(rng: np.random.Generator, n: int, step: int, modes: np.n
     return out.astype(np.float32)
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--steps", type=int, default=10_000_000, help="total env steps (all sub-envs)")
-    ap.add_argument("--num-envs", type=int, default=256)
-    ap.add_argument("--task", choices=sorted(set(ENV_IDS.values())), default="position")
-    ap.add_argument("--widen", type=float, default=1.0, help="stretch scale ranges by this factor (>= 1)")
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--out", default="results/soak")
-    args = ap.parse_args()
-    if args.steps < 1 or args.num_envs < 1 or args.widen < 1.0:
-        raise SystemExit("soak.py: --steps and --num-envs must be >= 1 and --widen >= 1")
+def main(argv=None) -> None:
+    args = cli.parse(Args, argv, description=__doc__, prog="python -m bench.soak")
     env_id = env_id_of(args.task)
     env = gym.make_vec(
         env_id, num_envs=args.num_envs, vectorization_mode="vector_entry_point", ranges=widened(args.widen)
@@ -94,7 +114,7 @@ def main() -> None:
     wall = time.perf_counter() - t0
     failures = counts["faults"] + counts["nonfinite_obs"] + counts["nonpositive_pressure"] + counts["outside_stroke"]
     report = dict(
-        args=vars(args),
+        args=dataclasses.asdict(args),
         **counts,
         failures=failures,
         min_pressure_pa=p_min,
