@@ -9,15 +9,26 @@ A generated block sits between ``<!-- NAME:start -->`` and ``<!-- NAME:end -->``
 
 from __future__ import annotations
 
-import argparse
 import re
+from dataclasses import dataclass
 from pathlib import Path
 
+from pneumatic_gym import cli
 from pneumatic_gym.atomic import atomic_write_text
 from pneumatic_gym.params import PARAMETER_TABLE, load_preset
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 """The docs folder of a source checkout (absent from a wheel)."""
+
+
+@dataclass
+class Args:
+    """Rewrite (or check) the generated tables of docs/*.md."""
+
+    check: bool = False
+    """report stale blocks, change nothing (exit 1 where one is stale)"""
+    docs: str | None = None
+    """docs folder (default: the checkout's docs/)"""
 
 
 def parameter_table_markdown(preset: str = "paper") -> str:
@@ -71,13 +82,11 @@ def update_block(path: str | Path, name: str, content: str) -> bool:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--check", action="store_true", help="report stale blocks, change nothing")
-    ap.add_argument("--docs", type=Path, default=DOCS, help="docs folder (default: the checkout's)")
-    args = ap.parse_args(argv)
+    args = cli.parse(Args, argv, description=__doc__, prog="python -m tools.doctables")
+    docs = DOCS if args.docs is None else Path(args.docs)  # None: resolved here, so --help shows no machine path
     stale = []
     for name, (page, make) in BLOCKS.items():
-        path = args.docs / page
+        path = docs / page
         if args.check:
             if block(path.read_text(), name) != make():
                 stale.append(f"{path}: block {name}")
