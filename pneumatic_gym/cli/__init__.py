@@ -4,7 +4,7 @@
 (``python evaluate.py`` = ``pneumatic-gym evaluate``, ``python train.py`` = ``pneumatic-gym train``,
 ``python -m pneumatic_gym.identify fit`` = ``pneumatic-gym identify fit``, ...), so a user of the
 installed wheel has every command without a checkout. ``pneumatic-gym COMMAND --help`` lists its
-options.
+options; ``python -m pneumatic_gym.cli COMMAND ...`` is the same where the script is not on PATH.
 """
 
 from __future__ import annotations
