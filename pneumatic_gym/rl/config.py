@@ -58,6 +58,28 @@ SMOKE_HYPERPARAMS: dict[str, dict[str, Any]] = {
 SMOKE_TRAIN_ARGS = ("--eval-freq", "128", "--eval-episodes", "1", "--checkpoint-freq", "128", "--no-progress-bar")
 """train.py flags that make a smoke run evaluate and checkpoint within its few steps."""
 _ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu", "gelu")
+NUMERIC_RANGES: dict[str, tuple[float, float, bool, bool, bool]] = {
+    # key: (low, high, low open, high open, integer); SB3 accepts these unchecked and trains nonsense
+    "gamma": (0.0, 1.0, True, False, False),
+    "gae_lambda": (0.0, 1.0, False, False, False),
+    "clip_range": (0.0, math.inf, True, True, False),
+    "ent_coef": (0.0, math.inf, False, True, False),
+    "vf_coef": (0.0, math.inf, False, True, False),
+    "max_grad_norm": (0.0, math.inf, True, True, False),
+    "tau": (0.0, 1.0, True, False, False),
+    "target_kl": (0.0, math.inf, True, True, False),
+    "n_steps": (1, math.inf, False, True, True),
+    "batch_size": (1, math.inf, False, True, True),
+    "n_epochs": (1, math.inf, False, True, True),
+    "buffer_size": (1, math.inf, False, True, True),
+    "learning_starts": (0, math.inf, False, True, True),
+    "train_freq": (1, math.inf, False, True, True),
+    "gradient_steps": (-1, math.inf, False, True, True),  # -1: as many as env steps (SB3)
+    "sde_sample_freq": (-1, math.inf, False, True, True),  # -1: only at the rollout's start (SB3)
+}
+"""The valid range of each numeric SB3 argument that a config may set (None: SB3's default)."""
+STRING_VALUED = {"ent_coef"}
+"""Arguments SB3 also takes as a string (SAC's ``ent_coef: auto``), checked by SB3 itself."""
 
 
 class ConfigError(ValueError):
@@ -120,9 +142,16 @@ def validate(hp: dict[str, Any], algo: str, where: str = "config") -> None:
     res = hp.get("residual")
     if res is not None:
         _validate_residual(res, where)
+    arch = (hp.get("policy_kwargs") or {}).get("net_arch")
+    if arch is not None and not _valid_net_arch(arch):
+        raise ConfigError(
+            f"{where}: policy_kwargs.net_arch = {arch!r}; a list of layer widths (ints >= 1), e.g. [64, 64], "
+            "or {pi: [...], vf: [...]} (SAC: {pi: [...], qf: [...]})"
+        )
     act = (hp.get("policy_kwargs") or {}).get("activation_fn")
     if act is not None and act not in _ACTIVATIONS:
         raise ConfigError(f"{where}: policy_kwargs.activation_fn = {act!r}; valid {list(_ACTIVATIONS)}")
+    _check_numeric(hp, where)
     if algo == "ppo":  # SB3 only warns, then trains on a truncated mini-batch
         rollout = int(hp.get("n_steps", 2048)) * int(hp["n_envs"])
         batch = hp.get("batch_size", 64)
@@ -134,6 +163,31 @@ def validate(hp: dict[str, Any], algo: str, where: str = "config") -> None:
     lr = hp.get("learning_rate", 1e-3)
     if not isinstance(lr, (int, float)) or not 0 < lr < 1:
         raise ConfigError(f"{where}: learning_rate = {lr!r}; valid (0, 1)")
+
+
+def _valid_net_arch(arch: Any) -> bool:
+    def widths(v: Any) -> bool:
+        return isinstance(v, list) and all(isinstance(w, int) and not isinstance(w, bool) and w >= 1 for w in v)
+
+    if isinstance(arch, dict):
+        return bool(arch) and set(arch) <= {"pi", "vf", "qf"} and all(widths(v) for v in arch.values())
+    return widths(arch)
+
+
+def _check_numeric(hp: dict[str, Any], where: str) -> None:
+    """ConfigError naming the key and its range for a numeric SB3 argument out of :data:`NUMERIC_RANGES`."""
+    for key, (lo, hi, lo_open, hi_open, integer) in NUMERIC_RANGES.items():
+        v = hp.get(key)
+        if v is None or (key in STRING_VALUED and isinstance(v, str)):  # left to SB3 (defaults, SAC's "auto")
+            continue
+        ok_type = isinstance(v, int) if integer else isinstance(v, (int, float))
+        inside = ok_type and not isinstance(v, bool) and math.isfinite(v) or (ok_type and hi == math.inf and v == hi)
+        if inside:
+            inside = (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
+        if not inside:
+            rng = f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+            kind = "an integer" if integer else "a number"
+            raise ConfigError(f"{where}: {key} = {v!r}; must be {kind} in {rng}")
 
 
 def _validate_residual(res: Any, where: str) -> None:
