@@ -105,3 +105,16 @@ def test_export_of_a_benchmark_controller_names_plant_and_controller(minari_home
     assert ctrl["name"] == "pid" and ctrl["gains"] and "pid" in meta["algorithm_name"]
     acts = next(ds.iterate_episodes()).actions
     assert np.abs(acts).max() > 0  # the controller acted
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")
+def test_export_refuses_an_existing_dataset_before_recording(minari_home, monkeypatch):
+    from pneumatic_gym.rl import minari_export
+
+    minari_export.main(["--controller", "pid", "--episodes", "1", "--max-episode-steps", "5"])
+    recorded = []
+    real_make = minari_export.gym.make
+    monkeypatch.setattr(minari_export.gym, "make", lambda *a, **k: recorded.append(a) or real_make(*a, **k))
+    with pytest.raises(FileExistsError, match="pneumatic_gym/position/pid-v0.*exists"):
+        minari_export.export("pid", episodes=1, max_episode_steps=5)
+    assert recorded == []  # refused before a single episode was recorded

@@ -68,7 +68,7 @@ def comparison_figure(aggregate: dict, path: Path) -> None:
     """Per-metric geometric-mean ratio to the PID (1 = PID; below 1 is better)."""
     plt = pyplot()
     names = [a for a in aggregate if "normalized_to_pid" in aggregate[a]]
-    keys = (
+    keys: tuple[str, ...] = (
         "rmse",
         "mae",
         "iae",
@@ -80,10 +80,15 @@ def comparison_figure(aggregate: dict, path: Path) -> None:
         "action_smoothness",
         "air_consumption_kg",
     )
+    ratio = {a: {k: aggregate[a]["normalized_to_pid"].get(k, math.nan) for k in keys} for a in names}
+    # a metric no agent has a finite ratio for (e.g. overshoot on references without a step, or the
+    # PID at zero) would be an empty slot: leave it out and say so under the axis
+    left_out = [k for k in keys if not any(math.isfinite(ratio[a][k]) and ratio[a][k] > 0 for a in names)]
+    keys = tuple(k for k in keys if k not in left_out)
     fig, ax = plt.subplots(figsize=(11, 4.2))
     w = 0.8 / max(1, len(names))
     for j, a in enumerate(names):
-        vals = [aggregate[a]["normalized_to_pid"].get(k, math.nan) for k in keys]
+        vals = [ratio[a][k] for k in keys]
         ax.bar(np.arange(len(keys)) + j * w, vals, w, label=a)
     ax.axhline(1.0, color="k", lw=0.8)
     ax.set_xticks(np.arange(len(keys)) + w * (len(names) - 1) / 2)
@@ -91,6 +96,8 @@ def comparison_figure(aggregate: dict, path: Path) -> None:
     ax.set_ylabel("ratio to PID (geometric mean)")
     ax.set_yscale("log")
     ax.legend()
+    if left_out:
+        ax.set_title(f"not shown (no finite ratio to the PID): {', '.join(left_out)}", fontsize=8, loc="left")
     fig.tight_layout()
     atomic_savefig(fig, path, dpi=110)
     plt.close(fig)

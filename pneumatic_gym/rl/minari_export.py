@@ -71,6 +71,14 @@ def export(
 
     if episodes < 1:
         raise ValueError(f"episodes = {episodes}: must be >= 1")
+    from pneumatic_gym.envs import task_of
+
+    dataset_id = dataset_id or f"pneumatic_gym/{task_of(env_id)}/{controller}-v0"
+    if dataset_id in minari.list_local_datasets():  # before recording: Minari would refuse only at the end
+        raise FileExistsError(
+            f"dataset {dataset_id!r} exists among the local Minari datasets (MINARI_DATASETS_PATH); pass another "
+            f"--dataset-id or delete it first (minari delete {dataset_id})"
+        )
     base = get(controller)
     gains = base.gains(env_id)
     kw = dict(env_kwargs, **({"max_episode_steps": max_episode_steps} if max_episode_steps else {}))
@@ -86,7 +94,6 @@ def export(
             obs, _, term, trunc, _ = env.step(np.asarray(act[0], dtype=np.float32))
             done = term or trunc
     spec = env.unwrapped.spec_task
-    dataset_id = dataset_id or f"pneumatic_gym/{spec.task}/{controller}-v0"
     plant = {
         "env_id": env_id,
         "task": spec.task,
@@ -115,7 +122,10 @@ def export(
 
 def main(argv=None):
     a = cli.parse(Args, argv, description=__doc__, prog="python -m pneumatic_gym.rl.minari_export")
-    ds = export(a.controller, a.env_id, a.episodes, a.seed, a.dataset_id, a.max_episode_steps)
+    try:
+        ds = export(a.controller, a.env_id, a.episodes, a.seed, a.dataset_id, a.max_episode_steps)
+    except FileExistsError as exc:
+        raise SystemExit(f"minari_export: error: {exc}") from None
     print(f"{ds.spec.dataset_id}: {ds.total_episodes} episodes, {ds.total_steps} steps")
     return ds
 
