@@ -11,7 +11,7 @@ commands for an installed wheel.)
 Modules: :mod:`.logs` (log format and checks), :mod:`.sim` (batched replay, the only
 user of kernel internals), :mod:`.fit` (global + local fit, uncertainty), :mod:`.design`
 (excitation), :mod:`.synth` (synthetic logs of a hidden plant), :mod:`.ranges` (randomization
-ranges from the fit's sigmas), :mod:`.report` (outputs), :mod:`.args` (the command line's
+ranges from the fit's sigmas), :mod:`.fit_report` (outputs), :mod:`.args` (the command line's
 options), :mod:`.validation` (the study of docs/identification.md).
 See docs/identification.md for the validation on synthetic logs.
 """

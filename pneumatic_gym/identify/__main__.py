@@ -22,8 +22,8 @@ from .. import cli
 from ..params import ActuatorParams
 from .args import DesignArgs, FitArgs, SynthArgs, fit_names, load_base, parse_bounds
 from .fit import FitResult, FitSettings, fit
+from .fit_report import check_out_dir
 from .logs import Log, LogError, read_log, write_log
-from .report import check_out_dir
 
 PROG = "python -m pneumatic_gym.identify"
 COMMANDS = {"fit": FitArgs, "design": DesignArgs, "synth": SynthArgs}
@@ -100,7 +100,7 @@ def fit_logs(a: FitArgs, base: ActuatorParams, logs: list[Log]) -> FitResult:
 
 
 def write_outputs(a: FitArgs, out: Path, res: FitResult, logs: list[Log], holdout: list[Log], base) -> None:
-    from .report import write  # matplotlib: imported only once a fit is done
+    from .fit_report import write  # matplotlib: imported only once a fit is done
 
     try:
         write(

@@ -23,10 +23,10 @@ from pathlib import Path
 from .. import cli
 from ..atomic import atomic_write_text
 from ..params import PARAMETER_TABLE, ActuatorParams
-from . import report
+from . import fit_report
 from .args import MIN_SYNTH_S, check_count, check_duration
 from .fit import DEFAULT_FIT, FitSettings, fit, rms_errors
-from .report import check_out_dir
+from .fit_report import check_out_dir
 from .synth import HIDDEN_CHANGES, hidden_params, synth_log
 
 
@@ -92,7 +92,7 @@ def run_cases(a: Args, out: Path, held) -> tuple[list[tuple], dict]:
         res = fit([log], base, DEFAULT_FIT, settings, delay_samples=delay)
         secs = time.time() - t0
         results[label] = res
-        report.write(out / f"case{len(rows) + 1}", res, [log], [held], base=base, truth=hidden)
+        fit_report.write(out / f"case{len(rows) + 1}", res, [log], [held], base=base, truth=hidden)
         ho = rms_errors(held, res.params)  # judged like the others: against the logged (delayed) values
         rows.append((label, ho, secs, res.evaluations))
         print(

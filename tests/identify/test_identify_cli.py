@@ -12,7 +12,7 @@ import pytest
 
 import pneumatic_gym as pg
 from pneumatic_gym.identify import __main__ as cli_main
-from pneumatic_gym.identify import report, synth_log, validation, write_log
+from pneumatic_gym.identify import fit_report, synth_log, validation, write_log
 from pneumatic_gym.identify.__main__ import main
 
 CHEAP = ["--fit", "load_mass_kg", "--maxiter", "0", "--polish-nfev", "1", "--no-figures"]
@@ -174,7 +174,7 @@ def test_an_unwritable_output_folder_is_refused_before_the_fit(rig, tmp_path, ca
             def denied(*_a, **_k):
                 raise PermissionError(13, "Permission denied")
 
-            monkeypatch.setattr(report.tempfile, "TemporaryFile", denied)
+            monkeypatch.setattr(fit_report.tempfile, "TemporaryFile", denied)
     err = _refused(["fit", rig, "--out", str(out), *CHEAP], capsys)
     assert f"--out {out}: " in err and needle in err
 
@@ -189,7 +189,7 @@ def test_a_failed_write_leaves_no_params_json(rig, tmp_path, capsys, monkeypatch
     def no_space(*_a, **_k):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(report, "markdown", no_space)
+    monkeypatch.setattr(fit_report, "markdown", no_space)
     with pytest.raises(SystemExit) as e:
         main(["fit", rig, "--out", str(out), *CHEAP])
     assert e.value.code == 1
