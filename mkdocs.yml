@@ -6,6 +6,7 @@ theme:
   name: material
   features:
     - navigation.sections
+    - navigation.indexes
     - content.code.copy
 nav:
   - Home: index.md
@@ -17,7 +18,17 @@ nav:
   - Numerics: numerics.md
   - Performance: performance.md
   - Reliability: reliability.md
-  - API reference: api.md
+  - API reference:
+      - api/index.md
+      - Simulator: api/simulator.md
+      - Physics kernels: api/physics.md
+      - Environments: api/envs.md
+      - Control: api/control.md
+      - Benchmark: api/benchmark.md
+      - Reinforcement learning: api/rl.md
+      - System identification: api/identify.md
+      - Paper reproduction: api/paper.md
+      - Command line and tooling: api/cli.md
   - System identification: identification.md
   - Distributed (Ray): distributed.md
 markdown_extensions:
@@ -28,6 +39,9 @@ markdown_extensions:
   - pymdownx.superfences
 plugins:
   - search
+  # the env card (environment.md) and the API page both render TaskSpec: link to the nearer one
+  - autorefs:
+      resolve_closest: true
   - mkdocstrings:
       handlers:
         python:
@@ -35,8 +49,13 @@ plugins:
             docstring_style: sphinx
             show_source: false
             show_root_heading: true
-            heading_level: 3
+            heading_level: 2
             filters: ["!^_"]
+            # Sphinx roles (:func:`x`) become cross-references (tools/griffe_roles.py)
+            extensions:
+              - tools/griffe_roles.py:SphinxRoles:
+                  api_pages: docs/api/*.md
+# Under strict: true every warning fails the build, so a dead link or anchor does too.
 validation:
   links:
     not_found: warn

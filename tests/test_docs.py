@@ -18,8 +18,15 @@ def test_generated_blocks_are_current():
 
 def test_every_page_is_in_the_nav():
     nav = yaml.safe_load((ROOT / "mkdocs.yml").read_text())["nav"]
-    listed = {page for item in nav for page in item.values()}
-    assert listed == {p.name for p in DOCS.glob("*.md")}
+    listed = set()
+    for item in nav:
+        for page in item.values():
+            listed |= (
+                set(p if isinstance(p, str) else next(iter(p.values())) for p in page)
+                if isinstance(page, list)
+                else {page}
+            )
+    assert listed == {p.relative_to(DOCS).as_posix() for p in DOCS.rglob("*.md")}
     assert nav[-1] == {"Distributed (Ray)": "distributed.md"}
 
 
@@ -32,6 +39,6 @@ def test_readme_is_short_and_has_the_two_setup_commands():
 
 
 def test_docs_python_blocks_run():
-    for page in sorted(DOCS.glob("*.md")):
+    for page in sorted(DOCS.rglob("*.md")):
         for i, code in enumerate(re.findall(r"```python\n(.*?)```", page.read_text(), flags=re.S)):
             exec(compile(code.replace("range(2000)", "range(50)"), f"{page.name} block {i}", "exec"), {})
