@@ -36,7 +36,17 @@ markdown_extensions:
   - toc:
       permalink: true
   - admonition
+  - attr_list
+  - md_in_html
   - pymdownx.superfences
+  # $...$ and $$...$$ become MathJax spans; MathJax itself is loaded at view time (extra_javascript)
+  - pymdownx.arithmatex:
+      generic: true
+extra_css:
+  - stylesheets/extra.css
+extra_javascript:
+  - javascripts/mathjax.js
+  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
 plugins:
   - search
   # the env card (environment.md) and the API page both render TaskSpec: link to the nearer one
