@@ -8,6 +8,7 @@ theme:
     - navigation.sections
     - navigation.indexes
     - content.code.copy
+    - content.tabs.link
 nav:
   - Home: index.md
   - Model: model.md
@@ -39,6 +40,8 @@ markdown_extensions:
   - attr_list
   - md_in_html
   - pymdownx.superfences
+  - pymdownx.tabbed:
+      alternate_style: true
   # $...$ and $$...$$ become MathJax spans; MathJax itself is loaded at view time (extra_javascript)
   - pymdownx.arithmatex:
       generic: true
