@@ -15,7 +15,11 @@ nav:
   - Parameters: parameters.md
   - Paper reproduction: paper.md
   - Environment: environment.md
-  - Controllers and benchmark: controllers.md
+  - Controllers:
+      - Baselines: baselines.md
+      - Training: training.md
+      - Results: results.md
+      - Experiment log: experiment-log.md
   - Numerics: numerics.md
   - Performance: performance.md
   - Reliability: reliability.md

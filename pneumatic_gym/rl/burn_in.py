@@ -7,7 +7,7 @@ but PPO's first updates are driven by a critic that has not yet learned the retu
 explained variance starts below 0), and on validation episodes the shipped residual PPO's
 own training return is below the cascade's (1468 at 8 M steps against 1523). Freezing the
 actor until the critic fits lets the first policy updates start from the baseline with
-informative advantages. Measured (docs/controllers.md): 1 M steps of burn-in did not lift the
+informative advantages. Measured (docs/experiment-log.md): 1 M steps of burn-in did not lift the
 residual PPO, so the shipped config leaves it off.
 """
 

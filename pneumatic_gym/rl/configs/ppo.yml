@@ -6,14 +6,14 @@
 ServoPneumatic-v0:
   n_envs: 64  # serial batch kernel (pneumatic_gym/rl/training.py)
   # 24 M, not 8 M: on validation episodes the three seeds' ITAE falls 5-15 % from 8 M to 24 M
-  # (docs/controllers.md); 31-44 min a run with two or three sharing this 2-core machine
+  # (docs/experiment-log.md); 31-44 min a run with two or three sharing this 2-core machine
   total_timesteps: 24_000_000
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
   # 80 % of the tracking weight on exp(-|e| / 2 mm): the linear term alone is flat at the mm
   # scale; air 0.1 keeps the correction frugal. Trial A (kernel 0.5, air 0.05, rate 0.05,
   # scale 0.3, 8 M steps) tracked worse than the cascade alone and drew 1.7x its air on
-  # validation episodes; this config (B) tracks better (docs/controllers.md)
+  # validation episodes; this config (B) tracks better (docs/experiment-log.md)
   env_kwargs: {randomize: true, air_weight: 0.1, action_rate_weight: 0.02, tracking_kernel_weight: 0.8,
                tracking_kernel_scale: 0.002}
   eval_env_kwargs: {}
@@ -39,7 +39,7 @@ ServoPneumatic-v0:
 ServoPneumaticForce-v0:
   n_envs: 64
   # 24 M, not 8 M: on validation episodes ITAE falls 16-33 % from 8 M to 24 M and only then
-  # beats the stand-alone ppo_force in RMSE too (docs/controllers.md); 38 min a run, three sharing
+  # beats the stand-alone ppo_force in RMSE too (docs/experiment-log.md); 38 min a run, three sharing
   total_timesteps: 24_000_000
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
