@@ -10,7 +10,7 @@ theme:
     - content.code.copy
     - content.tabs.link
 nav:
-  - Home: index.md
+  - Getting started: index.md
   - Model: model.md
   - Parameters: parameters.md
   - Paper reproduction: paper.md
@@ -23,6 +23,7 @@ nav:
   - Numerics: numerics.md
   - Performance: performance.md
   - Reliability: reliability.md
+  - System identification: identification.md
   - API reference:
       - api/index.md
       - Simulator: api/simulator.md
@@ -34,7 +35,6 @@ nav:
       - System identification: api/identify.md
       - Paper reproduction: api/paper.md
       - Command line and tooling: api/cli.md
-  - System identification: identification.md
   - Distributed (Ray): distributed.md
 markdown_extensions:
   - tables
