@@ -1,10 +1,12 @@
 """The env's two numba crossings around the physics kernel (no physics here).
 
 ``pre_step`` validates, clips and delays the actions and writes the valve currents;
-``post_step`` measures (adds the episode's pre-drawn noise), builds the observation and the
-reward terms. Both work on N rows, so the single env (N = 1) and the batched env run the
-same compiled code and agree bit for bit. Self-contained on purpose: numba's cache does
-not notice edits to jitted functions in other files.
+``post_step`` runs, row by row, the sensor models (the episode's pre-drawn noise, encoder,
+pressure lag), the observation assembly and the reward law (``rewards.reward_terms``), all
+inlined into one compiled loop, so an env step crosses into numba twice whatever N is.
+Both work on N rows, so the single env (N = 1) and the batched env run the same compiled
+code and agree bit for bit. Calling a kernel of another file is safe for the cache: the
+cache is keyed on the whole package's sources (``pneumatic_gym.jit``).
 """
 
 from __future__ import annotations
@@ -12,7 +14,8 @@ from __future__ import annotations
 import numpy as np
 
 from .. import layout as L
-from ..jit import njit
+from ..jit import njit, njit_inline
+from .rewards import reward_terms
 
 # Index sets of the env arrays. Each is a tuple of names (the documentation and the source of
 # the constants, which numba reads as compile-time integers); the prefix names the array.
@@ -137,6 +140,68 @@ def pre_step(actions, ring, counters, currents, config):
     return -1
 
 
+@njit_inline
+def sense(r, s, nz, f_true, ref, sensor_model, lag, step, force_task):
+    """Sensor models of one row: the measured x, v, p1, p2 and force (true value, lag, noise,
+    encoder counts) into ``r``, then ref and the measured error. ``lag`` (the row's two
+    lagged pressures [Pa]) restarts at the true pressures when step = 0 (reset)."""
+    r[MEAS_X] = s[L.X] + nz[0]
+    res = sensor_model[SM_RESOLUTION]
+    if res > 0.0:  # encoder: the reading is a whole number of counts
+        r[MEAS_X] = np.round(r[MEAS_X] / res) * res
+    r[MEAS_V] = s[L.V] + nz[1]
+    gain = sensor_model[SM_LAG_GAIN]
+    if gain < 1.0:  # first-order pressure sensors; the noise is added after the lag
+        for j, li in ((0, L.P1), (1, L.P2)):
+            pl = lag[j]
+            lag[j] = s[li] if step == 0 else pl + gain * (s[li] - pl)
+        r[MEAS_P1] = lag[0] + nz[2]
+        r[MEAS_P2] = lag[1] + nz[3]
+    else:
+        r[MEAS_P1] = s[L.P1] + nz[2]
+        r[MEAS_P2] = s[L.P2] + nz[3]
+    r[MEAS_FORCE] = f_true + nz[4]
+    r[MEAS_REF] = ref
+    r[MEAS_ERR] = ref - (r[MEAS_FORCE] if force_task else r[MEAS_X])
+
+
+@njit_inline
+def assemble_obs(r, s, action, max_current, refs, k, offsets, episode_values, obs_index, obs_inv_scale, bound, obs):
+    """Observation assembly of one row: the rest of the measurement vector ``r`` (commanded
+    currents, temperatures, spools, preview, privileged values), then ``obs`` = the fields
+    ``obs_index`` names, scaled and clipped to +-bound."""
+    r[MEAS_A1] = action[0] * max_current
+    r[MEAS_A2] = action[1] * max_current
+    r[MEAS_T1] = s[L.T1]
+    r[MEAS_T2] = s[L.T2]
+    r[MEAS_XS1] = s[L.XS1]
+    r[MEAS_XS2] = s[L.XS2]
+    npv = offsets.shape[0]
+    for j in range(npv):
+        r[MEAS_PREVIEW + j] = refs[k + offsets[j]]
+    for j in range(episode_values.shape[0] - N_EP):
+        r[MEAS_PREVIEW + npv + j] = episode_values[N_EP + j]
+    for j in range(obs_index.shape[0]):
+        obs[j] = min(max(r[obs_index[j]] * obs_inv_scale[j], -bound), bound)
+
+
+@njit_inline
+def write_outputs(o, terms, s, ref, e, f_true, m_air, currents):
+    """One row of ``outputs``: the reward terms and the reward, then the info values (true state)."""
+    o[OUT_TRACK], o[OUT_RATE], o[OUT_AIR], o[OUT_REWARD] = terms
+    o[OUT_X] = s[L.X]
+    o[OUT_V] = s[L.V]
+    o[OUT_REF] = ref
+    o[OUT_ERR] = e
+    o[OUT_FORCE] = f_true
+    o[OUT_AIRKG] = m_air
+    o[OUT_P1] = s[L.P1]
+    o[OUT_P2] = s[L.P2]
+    o[OUT_I1] = currents[0]
+    o[OUT_I2] = currents[1]
+    o[OUT_FAULT] = s[L.FAULT]
+
+
 @njit
 def post_step(
     states,
@@ -160,82 +225,35 @@ def post_step(
     """Observation obs[N, M] (float32) and outputs[N, N_OUT] (reward terms, info values).
 
     step = 1 after a control step (advances the reference index, books the air drawn);
-    step = 0 only observes (reset). ``sensor_models[N, N_SENSOR]``: encoder resolution [m]
-    (0 = off) and pressure-lag gain per control step (1 = off); ``pressure_lag[N, 2]``: the
-    lagged pressures [Pa], restarted at the true ones on reset. Off, both leave the
-    measurement exactly as without them.
+    step = 0 only observes (reset). Per row, in sequence: :func:`sense` (sensor models),
+    :func:`assemble_obs` (observation), :func:`~pneumatic_gym.envs.rewards.reward_terms`
+    (from the true state, not the measurement), :func:`write_outputs`.
+    ``sensor_models[N, N_SENSOR]``: encoder resolution [m] (0 = off) and pressure-lag gain
+    per control step (1 = off); ``pressure_lag[N, 2]``: the lagged pressures [Pa]. Off, both
+    leave the measurement exactly as without them.
     """
-    n = states.shape[0]
     d = ring.shape[1]
-    npv = offsets.shape[0]
-    nq = episode_values.shape[1] - N_EP
-    r = np.empty(MEAS_PREVIEW + npv + nq)
-    bound = config[CFG_BOUND]
-    for i in range(n):
+    r = np.empty(MEAS_PREVIEW + offsets.shape[0] + episode_values.shape[1] - N_EP)
+    force_task = config[CFG_FORCE] > 0.0
+    for i in range(states.shape[0]):
         s = states[i]
         k = counters[i, CNT_STEP] + step
         counters[i, CNT_STEP] = k
-        nz = noise[i, k]
         f_true = diags[i, L.D_CONTACT]
         ref = refs[i, k]
-        y_true = f_true if config[CFG_FORCE] > 0.0 else s[L.X]
-        r[MEAS_X] = s[L.X] + nz[0]
-        res = sensor_models[i, SM_RESOLUTION]
-        if res > 0.0:  # encoder: the reading is a whole number of counts
-            r[MEAS_X] = np.round(r[MEAS_X] / res) * res
-        r[MEAS_V] = s[L.V] + nz[1]
-        gain = sensor_models[i, SM_LAG_GAIN]
-        if gain < 1.0:  # first-order pressure sensors; the noise is added after the lag
-            for j, li in ((0, L.P1), (1, L.P2)):
-                pl = pressure_lag[i, j]
-                pressure_lag[i, j] = s[li] if step == 0 else pl + gain * (s[li] - pl)
-            r[MEAS_P1] = pressure_lag[i, 0] + nz[2]
-            r[MEAS_P2] = pressure_lag[i, 1] + nz[3]
-        else:
-            r[MEAS_P1] = s[L.P1] + nz[2]
-            r[MEAS_P2] = s[L.P2] + nz[3]
-        r[MEAS_FORCE] = f_true + nz[4]
-        r[MEAS_REF] = ref
-        r[MEAS_ERR] = ref - (r[MEAS_FORCE] if config[CFG_FORCE] > 0.0 else r[MEAS_X])
+        sense(r, s, noise[i, k], f_true, ref, sensor_models[i], pressure_lag[i], step, force_task)
         head = counters[i, CNT_HEAD]
         prev = (head - 1) % d
-        r[MEAS_A1] = ring[i, head, 0] * config[CFG_IMAX]
-        r[MEAS_A2] = ring[i, head, 1] * config[CFG_IMAX]
-        r[MEAS_T1] = s[L.T1]
-        r[MEAS_T2] = s[L.T2]
-        r[MEAS_XS1] = s[L.XS1]
-        r[MEAS_XS2] = s[L.XS2]
-        for j in range(npv):
-            r[MEAS_PREVIEW + j] = refs[i, k + offsets[j]]
-        for j in range(nq):
-            r[MEAS_PREVIEW + npv + j] = episode_values[i, N_EP + j]
-        for j in range(obs_index.shape[0]):
-            obs[i, j] = min(max(r[obs_index[j]] * obs_inv_scale[j], -bound), bound)
-        # reward terms (true state, not the noisy measurement)
-        err = ref - y_true
-        lin = max(0.0, 1.0 - abs(err) / config[CFG_EMAX])
-        if config[CFG_KERNEL] > 0.0:  # the sharp kernel (off by default: then exactly the linear term)
-            lin = (1.0 - config[CFG_KERNEL]) * lin + config[CFG_KERNEL] * np.exp(-abs(err) / config[CFG_KSCALE])
-        track = config[CFG_WTRACK] * lin
-        da1 = ring[i, head, 0] - ring[i, prev, 0]
-        da2 = ring[i, head, 1] - ring[i, prev, 1]
-        rate = -config[CFG_WRATE] * 0.5 * (da1 * da1 + da2 * da2)
-        air_kg = (s[L.MAIR] - episode_values[i, EP_MAIR]) if step else 0.0
+        assemble_obs(
+            r, s, ring[i, head], config[CFG_IMAX], refs[i], k, offsets, episode_values[i],
+            obs_index, obs_inv_scale, config[CFG_BOUND], obs[i],
+        )  # fmt: skip
+        m_air = (s[L.MAIR] - episode_values[i, EP_MAIR]) if step else 0.0
         episode_values[i, EP_MAIR] = s[L.MAIR]
-        air = -config[CFG_WAIR] * air_kg / config[CFG_AIRKG]
-        o = outputs[i]
-        o[OUT_TRACK] = track
-        o[OUT_RATE] = rate
-        o[OUT_AIR] = air
-        o[OUT_REWARD] = track + rate + air
-        o[OUT_X] = s[L.X]
-        o[OUT_V] = s[L.V]
-        o[OUT_REF] = ref
-        o[OUT_ERR] = err
-        o[OUT_FORCE] = f_true
-        o[OUT_AIRKG] = air_kg
-        o[OUT_P1] = s[L.P1]
-        o[OUT_P2] = s[L.P2]
-        o[OUT_I1] = currents[i, 0]
-        o[OUT_I2] = currents[i, 1]
-        o[OUT_FAULT] = s[L.FAULT]
+        e = ref - (f_true if force_task else s[L.X])
+        terms = reward_terms(
+            e, ring[i, head, 0] - ring[i, prev, 0], ring[i, head, 1] - ring[i, prev, 1], m_air,
+            config[CFG_WTRACK], config[CFG_KERNEL], config[CFG_KSCALE], config[CFG_EMAX],
+            config[CFG_WRATE], config[CFG_WAIR], config[CFG_AIRKG],
+        )  # fmt: skip
+        write_outputs(outputs[i], terms, s, ref, e, f_true, m_air, currents[i])

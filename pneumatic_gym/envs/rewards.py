@@ -1,4 +1,5 @@
-"""Reward definition (computed in :func:`pneumatic_gym.envs.kernels.post_step`).
+"""Reward definition and its one kernel, :func:`reward_terms` (called by
+:func:`pneumatic_gym.envs.kernels.post_step` for every row).
 
 Per control step, from the *true* state (not the noisy measurement)::
 
@@ -21,6 +22,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+import numpy as np
+
+from ..jit import njit_inline
 
 AIR_REFERENCE_FLOW_KG_PER_S = 1e-4
 """mdot_ref: about one fully open ø10-cylinder valve at 6 bar gauge, so the air term is O(w_air)."""
@@ -51,3 +56,21 @@ class RewardWeights:
 
 
 TERM_NAMES = ("tracking", "action_rate", "air")
+
+
+@njit_inline
+def reward_terms(e, da1, da2, m_air, w_track, b, e_k, e_max, w_rate, w_air, air_ref_kg):
+    """(tracking, rate, air, reward) of one control step: the law in this module's docstring.
+
+    ``e`` = ref - y (true), ``da1``, ``da2`` = a - a' (clipped actions), ``m_air`` [kg] the
+    supply air of this step, ``air_ref_kg`` = mdot_ref * control_dt_s; ``shape`` is the
+    bracket of the tracking term. The operation order is the fingerprinted one: regrouping
+    a sum or product changes the last bits of the reward.
+    """
+    linear = max(0.0, 1.0 - abs(e) / e_max)
+    # the sharp kernel is off by default (b = 0): then the shape is exactly the linear term
+    shape = (1.0 - b) * linear + b * np.exp(-abs(e) / e_k) if b > 0.0 else linear
+    tracking = w_track * shape
+    rate = -w_rate * 0.5 * (da1 * da1 + da2 * da2)
+    air = -w_air * m_air / air_ref_kg
+    return tracking, rate, air, tracking + rate + air
