@@ -21,7 +21,7 @@ from . import kernels as K
 from .rewards import TERM_NAMES
 
 if TYPE_CHECKING:
-    from .task import Batch
+    from .batch import Batch
 
 INFO_KEYS = {
     k: K.OUTPUT_FIELDS.index(k)

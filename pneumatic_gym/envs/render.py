@@ -13,6 +13,18 @@ import numpy as np
 
 from .. import layout as L
 
+RENDER_FPS = 50.0
+"""Target video frame rate [1/s]; the env draws every k = round(1 / (RENDER_FPS control_dt_s)) steps."""
+RENDER_MODES = ("human", "rgb_array", "rgb_array_list")
+"""Render modes of the single env (the batched env renders "rgb_array")."""
+
+
+def frame_rate(control_dt_s: float) -> tuple[int, float]:
+    """(k, fps): a frame every k control steps plays in real time at fps = 1 / (k control_dt_s)."""
+    k = max(1, int(round(1.0 / (RENDER_FPS * control_dt_s))))
+    return k, 1.0 / (k * control_dt_s)
+
+
 HISTORY_S = 0.5
 ROD_LENGTH = 2.2  # drawn rod length in half-strokes: the tip always leaves the barrel
 

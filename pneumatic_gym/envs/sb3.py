@@ -25,8 +25,8 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
+from .episode import check_options
 from .info import step_info
-from .task import check_options
 from .vector_env import ServoPneumaticVectorEnv
 
 

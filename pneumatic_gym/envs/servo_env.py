@@ -13,20 +13,12 @@ from gymnasium import spaces
 from ..integrator import advance
 from ..params import ActuatorParams
 from . import kernels as K
+from .batch import Batch
+from .episode import check_options, draw_episode
 from .info import episode_info, step_info
+from .render import RENDER_FPS, RENDER_MODES, frame_rate
 from .rewards import TERM_NAMES
-from .task import (
-    OBS_BOUND,
-    RENDER_FPS,
-    RENDER_MODES,
-    Batch,
-    TaskSpec,
-    check_options,
-    dead_band_action,
-    draw_episode,
-    frame_rate,
-    make_spec,
-)
+from .task import OBS_BOUND, TaskSpec, dead_band_action, make_spec
 
 
 class ServoPneumaticEnv(gym.Env):

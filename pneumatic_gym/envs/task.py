@@ -1,5 +1,8 @@
-"""What the single and the batched env share: the task configuration, the observation
-layout, the per-episode draw (pure: rng -> episode) and the N-row array state.
+"""The task configuration: :class:`TaskSpec`, the one place that types, defaults and
+documents the env arguments, and what follows from it (observation layout, kernel config).
+
+The per-episode draw is :mod:`.episode`, the N-row array state :mod:`.batch`, the render
+constants :mod:`.render`.
 """
 
 from __future__ import annotations
@@ -12,31 +15,26 @@ from typing import Any
 
 import numpy as np
 
-from .. import layout as L
-from ..integrator import DEFAULT_DT_S, advance
+from ..integrator import DEFAULT_DT_S
 from ..params import ActuatorParams
 from ..physics.friction import warn_if_not_passive
-from ..state import history_length, initial_state, rest_history
+from ..state import history_length
 from . import kernels as K
 from .randomization import (
     RANDOMIZED_FIELDS,
     RandomizationRanges,
-    SensorModel,
     least_passive_corner,
     max_tube_length_m,
     privileged_scales,
-    randomize_params,
     ranges_from_dict,
-    sample_sensor,
 )
-from .references import KINDS, ReferenceConfig, sample_reference
+from .references import ReferenceConfig
 from .rewards import AIR_REFERENCE_FLOW_KG_PER_S, RewardWeights
 
 TASKS = ("position", "force")
 VELOCITY_SCALE_M_PER_S = 2.0
 TEMPERATURE_SCALE_K = 300.0
 OBS_BOUND = 10.0
-OPTION_KEYS = ("params", "reference", "x0_m")
 
 
 def _positive(name, v, unit):
@@ -301,208 +299,3 @@ def dead_band_action(params: ActuatorParams, max_current_a: float) -> float:
     """|action| below which a steady current keeps the spool inside its port overlap (valve shut)."""
     overlap = params.spool_half_width_m - params.port_radius_m
     return 2.0 * params.spool_spring_n_per_m * overlap / (params.solenoid_gain_n_per_a * max_current_a)
-
-
-RENDER_FPS = 50.0
-"""Target video frame rate [1/s]; the env draws every k = round(1 / (RENDER_FPS control_dt_s)) steps."""
-RENDER_MODES = ("human", "rgb_array", "rgb_array_list")
-"""Render modes of the single env (the batched env renders "rgb_array")."""
-
-
-def frame_rate(control_dt_s: float) -> tuple[int, float]:
-    """(k, fps): a frame every k control steps plays in real time at fps = 1 / (k control_dt_s)."""
-    k = max(1, int(round(1.0 / (RENDER_FPS * control_dt_s))))
-    return k, 1.0 / (k * control_dt_s)
-
-
-@dataclass
-class EpisodeDraw:
-    """One episode's draws: parameters, sensors, start, reference program and noise (SI)."""
-
-    params: ActuatorParams
-    sensor: SensorModel
-    x0_m: float
-    kind: str
-    ref: np.ndarray  # float64[program_steps + max preview + 1]
-    noise: np.ndarray  # float64[program_steps + 1, 5], already times the stds
-
-
-def check_options(spec: TaskSpec, options: dict | None) -> dict:
-    """Validate reset options without touching any state; returns a normalized dict."""
-    if options is None:
-        return {}
-    if not isinstance(options, dict):
-        raise ValueError(f"options must be a dict, got {type(options).__name__}")
-    bad = set(options) - set(OPTION_KEYS)
-    if bad:
-        raise ValueError(f"unknown reset option(s) {sorted(bad)}; valid: {OPTION_KEYS}")
-    out: dict[str, Any] = {}
-    if "params" in options:
-        p = options["params"]
-        if isinstance(p, ActuatorParams):
-            p = p.to_dict()
-        if not isinstance(p, dict):
-            raise ValueError("options['params'] must be a dict {field: value} or an ActuatorParams")
-        try:
-            spec.nominal.replace(**p)  # field names and single-field ranges
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"options['params'] rejected: {exc}") from None
-        out["params"] = dict(p)
-    half = 0.5 * spec.nominal.stroke_m
-    if "x0_m" in options:
-        x0 = options["x0_m"]
-        if isinstance(x0, bool) or not isinstance(x0, (int, float, np.floating)) or not -half <= x0 <= half:
-            raise ValueError(f"options['x0_m'] = {x0!r} must be a number in [{-half:g}, {half:g}] m")
-        out["x0_m"] = float(x0)
-    if "reference" in options:
-        r = options["reference"]
-        if not isinstance(r, dict) or set(r) - {"kind", "values"}:
-            raise ValueError("options['reference'] must be a dict with 'kind' (str) and/or 'values' (SI array)")
-        if "kind" in r and r["kind"] not in KINDS:
-            raise ValueError(f"options['reference']['kind'] = {r['kind']!r} unknown")
-        if "values" in r:
-            v = np.asarray(r["values"], dtype=np.float64).ravel()
-            lo, hi = (-half, half) if spec.task == "position" else (0.0, np.inf)
-            if v.size == 0 or not np.all(np.isfinite(v)) or v.min() < lo or v.max() > hi:
-                raise ValueError(f"options['reference']['values'] must be non-empty, finite and in [{lo:g}, {hi:g}]")
-            r = {**r, "values": v}
-        out["reference"] = r
-    return out
-
-
-def draw_episode(spec: TaskSpec, rng: np.random.Generator, opts: dict) -> EpisodeDraw:
-    """Pure given the rng state: the draws always happen in the same order and number."""
-    force = spec.task == "force"
-    nom = spec.nominal
-    if spec.randomize:
-        params = randomize_params(nom, rng, spec.ranges, contact=force)
-        sensor = sample_sensor(rng, spec.ranges)
-    else:
-        params, sensor = nom, SensorModel()
-    if "params" in opts:
-        try:
-            params = params.replace(**opts["params"])
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"options['params'] rejected with the drawn parameters: {exc}") from None
-    lo, hi = spec.ref_range
-    u0 = rng.uniform()
-    if force:
-        x0 = params.contact_position_m - spec.approach_gap_m * u0
-    else:
-        x0 = lo + (hi - lo) * u0
-    x0 = opts.get("x0_m", x0)
-    n = spec.program_steps + max(spec.preview_steps) + 1
-    rk = opts.get("reference", {})
-    kind, ref = sample_reference(
-        rng, n, spec.control_dt_s, lo, hi, 0.0 if force else x0, spec.reference, rk.get("kind")
-    )
-    if "values" in rk:
-        v = rk["values"][:n]
-        ref = np.concatenate([v, np.full(n - v.size, v[-1])])
-        kind = "custom"
-    noise = rng.standard_normal((spec.program_steps + 1, 5)) * sensor.noise_std()
-    return EpisodeDraw(params, sensor, float(x0), kind, ref, noise)
-
-
-def next_program(spec: TaskSpec, rng: np.random.Generator, last_ref: float, sensor: SensorModel):
-    """Reference and noise for the next program of a long episode (continues at last_ref)."""
-    lo, hi = spec.ref_range
-    n = spec.program_steps + max(spec.preview_steps) + 1
-    _, ref = sample_reference(rng, n, spec.control_dt_s, lo, hi, last_ref, spec.reference)
-    return ref, rng.standard_normal((spec.program_steps + 1, 5)) * sensor.noise_std()
-
-
-class Batch:
-    """Kernel arrays of N actuators plus the env bookkeeping (rows are episodes)."""
-
-    def __init__(self, spec: TaskSpec, n: int, hist_rows: int):
-        self.spec = spec
-        self.n = n
-        fields_ = spec.obs_fields()
-        obs_index: list[int] = []
-        obs_inv_scale: list[float] = []
-        self.layout: dict[str, slice] = {}
-        self.scale: dict[str, float] = {}
-        for key, idx, sc in fields_:
-            self.layout[key] = slice(len(obs_index), len(obs_index) + len(idx))
-            self.scale[key] = float(sc)
-            obs_index += idx
-            obs_inv_scale += [1.0 / sc] * len(idx)
-        self.obs_index = np.array(obs_index, dtype=np.int64)
-        self.obs_inv_scale = np.array(obs_inv_scale)
-        self.nobs = len(obs_index)
-        self.offsets = np.array(spec.preview_steps, dtype=np.int64)
-        self.config = spec.config_array()
-        self.n_sub = spec.n_substeps
-        self.h = float(spec.sim_dt_s)
-        nq = len(spec.privileged_names()) if spec.include_privileged else 0
-        w = spec.program_steps + max(spec.preview_steps) + 1
-        self.states = np.zeros((n, L.NS))
-        self.hists = np.zeros((n, hist_rows, L.NHIST))
-        self.prms = np.zeros((n, L.NP))
-        self.currents = np.zeros((n, 2))
-        self.f_ext = np.zeros(n)
-        self.diags = np.zeros((n, L.ND))
-        self.ring = np.zeros((n, spec.max_latency + 2, 2))
-        self.counters = np.zeros((n, K.N_CNT), dtype=np.int64)
-        self.episode_values = np.zeros((n, K.N_EP + nq))
-        self.refs = np.zeros((n, w))
-        self.noise = np.zeros((n, spec.program_steps + 1, 5))
-        self.sensor_models = np.zeros((n, K.N_SENSOR))
-        self.pressure_lag = np.zeros((n, 2))
-        self.obs = np.zeros((n, self.nobs), dtype=np.float32)
-        self.outputs = np.zeros((n, K.N_OUT))
-        self.params: list[ActuatorParams | None] = [None] * n
-        self.sensors: list[SensorModel | None] = [None] * n
-
-    def write(self, i: int, ep: EpisodeDraw) -> None:
-        """Start episode ``ep`` in row i and observe it."""
-        spec = self.spec
-        self.states[i] = initial_state(ep.params, x0_m=ep.x0_m)
-        rest_history(ep.params, self.hists[i])
-        self.prms[i] = ep.params.pack()
-        self.currents[i] = 0.0
-        self.ring[i] = 0.0
-        self.counters[i] = (0, 0, ep.sensor.latency_steps)
-        self.episode_values[i] = 0.0
-        if spec.include_privileged:
-            vals = [getattr(ep.params, nm) for nm in spec.privileged_names()[:-1]]
-            self.episode_values[i, K.N_EP :] = vals + [ep.sensor.latency_steps * spec.control_dt_s]
-        self.refs[i] = ep.ref
-        self.noise[i] = ep.noise
-        self.sensor_models[i] = (ep.sensor.position_resolution_m, ep.sensor.lag_gain(spec.control_dt_s))
-        self.params[i], self.sensors[i] = ep.params, ep.sensor
-        # a zero-length advance evaluates the diagnostics (contact force) of the start state
-        advance(self.states[i], self.hists[i], self.prms[i], 0.0, 0.0, 0.0, self.h, 0, self.diags[i])
-        self.post(0, i)
-
-    def post(self, step: int, i: int | None = None) -> None:
-        s = slice(None) if i is None else slice(i, i + 1)
-        K.post_step(
-            self.states[s],
-            self.diags[s],
-            self.currents[s],
-            self.refs[s],
-            self.noise[s],
-            self.sensor_models[s],
-            self.pressure_lag[s],
-            self.ring[s],
-            self.counters[s],
-            self.episode_values[s],
-            self.offsets,
-            self.obs_index,
-            self.obs_inv_scale,
-            self.config,
-            step,
-            self.obs[s],
-            self.outputs[s],
-        )
-
-    def roll_program(self, i: int, rng: np.random.Generator) -> None:
-        """Row i finished its reference program: draw the next one (long episodes only)."""
-        c = self.spec.program_steps
-        sensor = self.sensors[i]
-        assert sensor is not None  # every row is written before it steps
-        ref, noise = next_program(self.spec, rng, float(self.refs[i, c]), sensor)
-        self.refs[i], self.noise[i] = ref, noise
-        self.counters[i, K.CNT_STEP] = 0

@@ -34,9 +34,12 @@ from gymnasium.vector.utils import batch_space
 
 from ..integrator import advance_batch
 from . import kernels as K
+from .batch import Batch
+from .episode import check_options, draw_episode
 from .info import INFO_KEYS, copy_info, episode_info, step_info, step_infos  # noqa: F401  (INFO_KEYS re-exported)
+from .render import RENDER_FPS, RENDER_MODES, frame_rate
 from .rewards import TERM_NAMES
-from .task import OBS_BOUND, RENDER_FPS, RENDER_MODES, Batch, check_options, draw_episode, frame_rate, make_spec
+from .task import OBS_BOUND, make_spec
 
 _MISSING = object()
 _PER_ENV = {
