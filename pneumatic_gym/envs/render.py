@@ -14,7 +14,8 @@ import numpy as np
 from .. import layout as L
 
 RENDER_FPS = 50.0
-"""Target video frame rate [1/s]; the env draws every k = round(1 / (RENDER_FPS control_dt_s)) steps."""
+"""Target rate of drawn frames [1/s of simulated time]: the env draws every
+k = round(1 / (RENDER_FPS control_dt_s)) steps."""
 RENDER_MODES = ("human", "rgb_array", "rgb_array_list")
 """Render modes of the single env (the batched env renders "rgb_array")."""
 
@@ -25,8 +26,50 @@ def frame_rate(control_dt_s: float) -> tuple[int, float]:
     return k, 1.0 / (k * control_dt_s)
 
 
+def video_fps(render_mode: str | None, control_dt_s: float) -> float:
+    """``metadata["render_fps"]``: the frames a recorder gets per simulated second.
+
+    Gymnasium's ``RecordVideo``, SB3's ``VecVideoRecorder`` (so rl_zoo3's ``record_video``)
+    and the vector ``HumanRendering`` call ``render()`` once per step in "rgb_array" mode, so
+    the video is real time at 1 / control_dt_s (the frame is redrawn only every k steps, see
+    :class:`FrameCache`). "rgb_array_list" and "human" produce a frame every k steps.
+    """
+    return 1.0 / control_dt_s if render_mode == "rgb_array" else frame_rate(control_dt_s)[1]
+
+
+class FrameCache:
+    """The "rgb_array" frame of one env row, redrawn every ``every`` steps and at a new episode.
+
+    A recorder takes a frame per step; drawing one costs some milliseconds, a step some
+    microseconds. In between redraws ``get`` returns the same read-only array, so the
+    recorder's list holds one array per ``every`` frames (a 2 s episode: 101, not 2001).
+    """
+
+    def __init__(self, every: int):
+        self.every = every
+        self.frame: np.ndarray | None = None
+        self.age = 0
+
+    def reset(self) -> None:
+        self.frame = None
+
+    def tick(self) -> None:
+        self.age += 1
+
+    def get(self, draw) -> np.ndarray:
+        if self.frame is None or self.age >= self.every:
+            frame = draw()
+            frame.flags.writeable = False  # shared by the frames until the next redraw
+            self.frame, self.age = frame, 0
+        return self.frame
+
+
 HISTORY_S = 0.5
 ROD_LENGTH = 2.2  # drawn rod length in half-strokes: the tip always leaves the barrel
+MARK_HALF_HEIGHT = 1.2
+"""Reference marker and contact wall reach this far above and below the axis (the barrel: 1.05)."""
+TEXT_Y = 1.3
+"""Bottom of the status text: above the marker and the wall, which sweep the whole width."""
 
 
 class Trace:
@@ -89,13 +132,14 @@ class Renderer:
         self.ch2 = ax.add_patch(Rectangle((0, -1), h, 2, color="C0"))
         self.piston = ax.add_patch(Rectangle((-0.03 * h, -1), 0.06 * h, 2, color="0.2"))
         self.rod = ax.add_patch(Rectangle((0, -0.25), ROD_LENGTH * h, 0.5, color="0.5"))
-        (self.ref_mark,) = ax.plot([0, 0], [-1.45, 1.45], "r-", lw=2)
+        m = MARK_HALF_HEIGHT
+        (self.ref_mark,) = ax.plot([0, 0], [-m, m], "r-", lw=2, solid_capstyle="butt")
         if self.force:
-            self.wall = ax.add_patch(Rectangle((0, -1.5), 0.12 * h, 3.0, color="C2", alpha=0.6))
+            self.wall = ax.add_patch(Rectangle((0, -m), 0.12 * h, 2 * m, color="C2", alpha=0.6))
         # the labels are static (drawn once into the background); only the numbers are redrawn:
         # glyph rendering is most of a frame's cost
-        ax.text(-h * 1.1, 1.25, "p1/p2, x, v:", fontsize=9)
-        self.txt = ax.text(-h * 0.45, 1.25, "", fontsize=9)
+        self.label = ax.text(-h * 1.1, TEXT_Y, "p1/p2, x, v:", fontsize=9, va="bottom")
+        self.txt = ax.text(-h * 0.45, TEXT_Y, "", fontsize=9, va="bottom")
         ax2 = self.ax_hist = self.fig.add_axes([0.12, 0.1, 0.84, 0.44])
         (self.l_y,) = ax2.plot([], [], "C0-", label="force [N]" if self.force else "x [mm]")
         (self.l_r,) = ax2.plot([], [], "r--", label="reference")

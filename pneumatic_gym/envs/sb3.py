@@ -11,7 +11,7 @@ in ``indices`` only (``env_method("reset", indices=[0])`` resets sub-env 0 alone
 batch cannot honour a call (changing what all sub-envs share) it raises instead.
 ``render_mode="rgb_array"``: ``get_images()`` draws the sub-envs in ``render_envs`` (default
 the first), which is what ``VecVideoRecorder`` records, one frame per step, so
-``metadata["render_fps"]`` is 1 / control_dt_s (real time). Needs ``stable-baselines3``
+``metadata["render_fps"]`` is 1 / control_dt_s (real time), as for the single env. Needs ``stable-baselines3``
 (``pip install pneumatic_gym[rl]``).
 """
 
@@ -42,8 +42,9 @@ class SB3VecEnv(VecEnv):
         self._actions: np.ndarray | None = None
         self._seed_rng = np.random.default_rng()  # seed(None) draws here, not from the global np.random
         super().__init__(num_envs, venv.single_observation_space, venv.single_action_space)
-        # VecVideoRecorder takes a frame after every step: one frame per control step is real time
-        self.metadata: dict[str, Any] = {**self.metadata, "render_fps": 1.0 / venv.control_dt_s}
+        # VecVideoRecorder takes a frame after every step; the native env's render_fps is the
+        # rate that plays such frames in real time (render.video_fps), the single env's too
+        self.metadata: dict[str, Any] = {**self.metadata, "render_fps": venv.metadata["render_fps"]}
 
     # what classical controllers read (obs_layout[key] slices, SI = obs * obs_scale[key])
     obs_layout = property(lambda self: self.venv.obs_layout)

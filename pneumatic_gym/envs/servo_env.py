@@ -16,7 +16,7 @@ from . import kernels as K
 from .batch import Batch
 from .episode import check_options, draw_episode
 from .info import episode_info, step_info
-from .render import RENDER_FPS, RENDER_MODES, frame_rate
+from .render import RENDER_FPS, RENDER_MODES, FrameCache, frame_rate, video_fps
 from .rewards import TERM_NAMES
 from .task import OBS_BOUND, TaskSpec, dead_band_action, make_spec
 
@@ -139,10 +139,13 @@ class ServoPneumaticEnv(gym.Env):
     | render_mode | str \| None | None | "rgb_array", "rgb_array_list" or "human" (single env) |
 
     Rendering: the env draws a frame every ``render_every_steps`` = round(1 / (50 control_dt_s))
-    steps (20 at 1 ms) and ``metadata["render_fps"]`` = 1 / (that many control steps), so
-    ``RecordVideo`` over ``render_mode="rgb_array_list"`` plays in real time; "human" redraws at
-    the same rate; "rgb_array" draws the current state on each ``render()`` call (call it every
-    ``render_every_steps`` steps for real time).
+    steps (20 at 1 ms), and ``metadata["render_fps"]`` is the number of frames a recorder gets
+    per simulated second, so every video plays in real time. "rgb_array" (what ``RecordVideo``,
+    SB3's ``VecVideoRecorder`` and rl_zoo3's ``record_video`` use: one ``render()`` per step):
+    ``render_fps`` = 1 / control_dt_s, and ``render()`` returns the frame drawn at most
+    ``render_every_steps - 1`` steps ago (read-only; the same array until the next redraw).
+    "rgb_array_list": ``render()`` returns the frames drawn since the last call, ``render_fps`` =
+    1 / (render_every_steps control_dt_s); "human" redraws at that rate.
 
     ## Version History
     * v0: initial release.
@@ -167,9 +170,10 @@ class ServoPneumaticEnv(gym.Env):
         self.obs_scale: dict[str, float] = dict(self._b.scale)
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (self._b.nobs,), np.float32)
-        self.render_every_steps, fps = self.frame_rate(self.control_dt_s)
-        self.metadata = {**type(self).metadata, "render_fps": fps}
+        self.render_every_steps, _ = self.frame_rate(self.control_dt_s)
+        self.metadata = {**type(self).metadata, "render_fps": video_fps(render_mode, self.control_dt_s)}
         self._frames: list = []
+        self._cache = FrameCache(self.render_every_steps)
         self._steps = 0
         self._kind: str | None = None
         self._episode_info: dict = {}
@@ -235,6 +239,7 @@ class ServoPneumaticEnv(gym.Env):
         if self.render_mode is not None:
             self._trace_reset()
             self._frames = []
+            self._cache.reset()
             self._frame()
         e = self._episode_info = episode_info(self._b, 0, ep.kind)
         info = {"params": dict(e["params"]), "sensor": dict(e["sensor"]), "reference_kind": ep.kind}
@@ -257,6 +262,7 @@ class ServoPneumaticEnv(gym.Env):
         if self._trace is not None:
             self._trace_push(v)
             self._steps += 1
+            self._cache.tick()
             if self._steps % self.render_every_steps == 0:
                 self._frame()
         info = step_info(v)
@@ -293,8 +299,9 @@ class ServoPneumaticEnv(gym.Env):
         return self._renderer.draw(self._b.states[0], self._trace, self._b.params[0])
 
     def render(self):
-        """ "rgb_array": the frame now; "rgb_array_list": the frames drawn (one every
-        ``render_every_steps`` steps, real time at ``metadata["render_fps"]``) since the last call."""
+        """ "rgb_array": the frame, redrawn every ``render_every_steps`` steps (a recorder's frame
+        per step plays in real time at ``metadata["render_fps"]``); "rgb_array_list": the frames
+        drawn (one every ``render_every_steps`` steps) since the last call."""
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
             return None
@@ -303,7 +310,9 @@ class ServoPneumaticEnv(gym.Env):
         if self.render_mode == "rgb_array_list":
             frames, self._frames = self._frames, []
             return frames
-        return self._draw()
+        if self.render_mode == "human":
+            return self._draw()
+        return self._cache.get(self._draw)
 
     def close(self):
         if self._renderer is not None:

@@ -18,7 +18,9 @@ sub-env's ActuatorParams, ``get_attr("nominal_params")`` the shared value once p
 ``call("reset", seed=..)`` / ``call("render")`` act on each sub-env. What the batch shares
 (task, spaces, time step, nominal plant) is fixed at construction: ``set_attr`` on it raises;
 new attributes are stored per sub-env. ``render_mode="rgb_array"``: ``render()`` returns a
-tuple of frames of the sub-envs in ``render_envs`` (default: the first).
+tuple of frames of the sub-envs in ``render_envs`` (default: the first), each redrawn every
+``render_every_steps`` steps, with ``metadata["render_fps"]`` = 1 / control_dt_s as the single
+env's (a frame per step is real time).
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ from . import kernels as K
 from .batch import Batch
 from .episode import check_options, draw_episode
 from .info import INFO_KEYS, copy_info, episode_info, step_info, step_infos  # noqa: F401  (INFO_KEYS re-exported)
-from .render import RENDER_FPS, RENDER_MODES, frame_rate
+from .render import RENDER_FPS, RENDER_MODES, FrameCache, frame_rate, video_fps
 from .rewards import TERM_NAMES
 from .task import OBS_BOUND, make_spec
 
@@ -101,7 +103,8 @@ class ServoPneumaticVectorEnv(VectorEnv):
         self.sim_dt_s = self.spec_task.sim_dt_s
         self.n_substeps = self.spec_task.n_substeps
         self.nominal_params = self.spec_task.nominal_params
-        self.render_every_steps, fps = frame_rate(self.control_dt_s)
+        self.render_every_steps, _ = frame_rate(self.control_dt_s)
+        fps = video_fps(render_mode, self.control_dt_s)  # as the single env's with this render_mode
         self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode, "render_fps": fps}
         self.single_metadata = {"render_modes": list(RENDER_MODES), "render_fps": fps}
         self._b = Batch(self.spec_task, self.num_envs, self.spec_task.history_rows())
@@ -119,6 +122,7 @@ class ServoPneumaticVectorEnv(VectorEnv):
         self._env_attrs: dict[str, list] = {}  # attributes set with set_attr, per sub-env
         self._traces: dict[int, Any] = {}
         self._renderers: dict[int, Any] = {}
+        self._frame_caches: dict[int, FrameCache] = {}
         self._finals: dict[int, tuple] = {}  # SameStep: row -> (last obs, last step info)
         self._ep_infos: list[dict] = [{}] * self.num_envs  # each row's episode_info()
         self._ep_arrays: dict | None = None  # the same in SyncVectorEnv's layout, updated row by row on resets
@@ -351,9 +355,11 @@ class ServoPneumaticVectorEnv(VectorEnv):
         from .render import Trace
 
         self._traces[i] = Trace(self.control_dt_s)
+        self._frame_caches.setdefault(i, FrameCache(self.render_every_steps)).reset()
         self._trace_push(i)
 
     def _trace_push(self, i: int) -> None:
+        self._frame_caches[i].tick()
         v = self._b.outputs[i]
         self._traces[i].push(v[K.OUT_X], v[K.OUT_REF], v[K.OUT_FORCE], v[K.OUT_P1], v[K.OUT_P2])
 
@@ -368,7 +374,8 @@ class ServoPneumaticVectorEnv(VectorEnv):
 
         if i not in self._renderers:
             self._renderers[i] = Renderer(self.spec_task, self.render_mode)
-        return self._renderers[i].draw(self._b.states[i], self._traces[i], self._b.params[i])
+        renderer = self._renderers[i]
+        return self._frame_caches[i].get(lambda: renderer.draw(self._b.states[i], self._traces[i], self._b.params[i]))
 
     def render(self) -> tuple | None:
         """Frames (``rgb_array``) of the sub-envs in ``render_envs``, as a tuple; None without a render_mode."""

@@ -95,3 +95,46 @@ def test_vec_video_recorder(tmp_path):
         rec.step(np.zeros((2, 2), np.float32))
     rec.close()
     assert list(tmp_path.glob("*.mp4"))
+
+
+def _record_seconds(vec_env, folder, steps: int) -> float:
+    """Length of the mp4 that VecVideoRecorder writes over ``steps`` steps (as rl_zoo3's record_video)."""
+    from moviepy import VideoFileClip
+    from stable_baselines3.common.vec_env import VecVideoRecorder
+
+    rec = VecVideoRecorder(vec_env, str(folder), record_video_trigger=lambda s: s == 0, video_length=steps)
+    rec.reset()
+    for _ in range(steps):
+        rec.step(np.zeros((vec_env.num_envs, 2), np.float32))
+    rec.close()
+    (path,) = list(folder.glob("*.mp4"))
+    clip = VideoFileClip(str(path))
+    try:
+        return clip.duration
+    finally:
+        clip.close()
+
+
+def test_vec_video_recorder_plays_in_real_time_over_both_vec_envs(tmp_path):
+    """0.2 s simulated (200 steps of 1 ms) -> 0.2 s of video, over the native adapter and over
+    DummyVecEnv of the single env (what rl_zoo3's record_video builds); both report one fps."""
+    pytest.importorskip("moviepy")
+    from stable_baselines3.common.env_util import make_vec_env
+
+    steps, dt = 200, 1e-3
+    native = SB3VecEnv("ServoPneumatic-v0", num_envs=2, render_mode="rgb_array")
+    dummy = make_vec_env("ServoPneumatic-v0", n_envs=1, env_kwargs={"render_mode": "rgb_array"})
+    single = gym.make("ServoPneumatic-v0", render_mode="rgb_array")
+    assert native.metadata["render_fps"] == dummy.get_attr("metadata")[0]["render_fps"] == single.metadata["render_fps"]
+    for name, venv in (("native", native), ("dummy", dummy)):
+        (tmp_path / name).mkdir()
+        assert _record_seconds(venv, tmp_path / name, steps) == pytest.approx(steps * dt, rel=0.05), name
+
+
+def test_rl_zoo_record_video_env_plays_in_real_time(tmp_path):
+    """rl_zoo3.record_video: create_test_env(render_mode="rgb_array") under VecVideoRecorder."""
+    pytest.importorskip("moviepy")
+    utils = pytest.importorskip("rl_zoo3.utils")
+
+    env = utils.create_test_env("ServoPneumatic-v0", n_envs=1, hyperparams={}, env_kwargs={"render_mode": "rgb_array"})
+    assert _record_seconds(env, tmp_path, 200) == pytest.approx(0.2, rel=0.05)

@@ -104,7 +104,11 @@ def test_render_first_env_or_the_ones_asked_for():
     assert len(frames) == 2 and np.array_equal(frames[0], f0) and not np.array_equal(frames[1], f0)
     with pytest.raises(ValueError, match="not rendered"):
         two.call("render")  # sub-env 1 keeps no trace
-    assert venv.metadata["render_fps"] == pytest.approx(50.0)
+    # one frame per step plays in real time, as the single env's and SyncVectorEnv's metadata say
+    single = gym.make("ServoPneumaticForce-v0", render_mode="rgb_array")
+    assert venv.metadata["render_fps"] == pytest.approx(1.0 / venv.control_dt_s) == single.metadata["render_fps"]
+    sync = SyncVectorEnv([lambda: gym.make("ServoPneumaticForce-v0", render_mode="rgb_array")])
+    assert sync.metadata["render_fps"] == venv.metadata["render_fps"]
     with pytest.raises(ValueError):
         gym.make_vec("ServoPneumatic-v0", num_envs=2, render_mode="human")
     venv.close()
