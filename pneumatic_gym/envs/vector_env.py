@@ -11,6 +11,9 @@ Autoreset: Gymnasium 1.x defaults to ``AutoresetMode.NEXT_STEP`` and so does thi
 resets it and returns the first observation with reward 0 and both flags False.
 ``autoreset_mode="SameStep"`` resets inside the ending step instead and puts the last
 observation in ``info["final_obs"]`` and its info in ``info["final_info"]``.
+``autoreset_mode="Disabled"`` never resets: the caller resets ended sub-envs with a partial
+reset, ``reset(options={"reset_mask": terminated | truncated})`` (any mode accepts it), and a
+step with an ended sub-env not reset raises ``ValueError``.
 
 Infos have exactly the layout ``SyncVectorEnv`` gives over the single env (``info.py``).
 The Gymnasium 1.x attribute API works per sub-env: ``get_attr("params")`` is a tuple of each
@@ -61,6 +64,15 @@ _SINGLE_ALIASES: dict[str, str] = {
 """Sub-env attributes that the batch holds under another name."""
 
 
+def _check_reset_mask(mask, n: int) -> np.ndarray:
+    """``options["reset_mask"]`` as SyncVectorEnv accepts it: a bool ndarray (n,) with a True."""
+    if not isinstance(mask, np.ndarray) or mask.dtype != np.bool_:
+        raise TypeError(f"options['reset_mask'] must be a numpy bool array, got {mask!r}")
+    if mask.shape != (n,) or not mask.any():
+        raise ValueError(f"options['reset_mask'] must have shape ({n},) and a True entry, got {mask!r}")
+    return mask
+
+
 class ServoPneumaticVectorEnv(VectorEnv):
     """N independent ``ServoPneumaticEnv`` episodes stepped together; same kwargs as the single env,
     plus ``num_envs``, ``max_episode_steps`` (the time limit; the registration passes it),
@@ -92,8 +104,6 @@ class ServoPneumaticVectorEnv(VectorEnv):
         if not self.render_envs or any(not 0 <= i < num_envs for i in self.render_envs):
             raise ValueError(f"render_envs = {render_envs!r} must name sub-envs in [0, {num_envs})")
         self.autoreset_mode = AutoresetMode(autoreset_mode)
-        if self.autoreset_mode == AutoresetMode.DISABLED:
-            raise ValueError("autoreset_mode DISABLED is not supported; use NextStep or SameStep")
         self.spec_task = make_spec(**kwargs)
         self.num_envs = int(num_envs)
         self.max_episode_steps = max_episode_steps
@@ -139,7 +149,10 @@ class ServoPneumaticVectorEnv(VectorEnv):
 
     # reset -------------------------------------------------------------------
     def reset(self, *, seed: int | list | None = None, options: dict | None = None):
-        """Reset all sub-envs; ``options`` (as for the single env) apply to every sub-env."""
+        """Reset all sub-envs, or those of ``options["reset_mask"]`` (Gymnasium 1.x partial
+        reset: a bool array of shape (num_envs,); the others keep running and their info
+        entries are masked out). The other ``options`` (as for the single env) apply to every
+        sub-env reset; seeds follow :class:`SyncVectorEnv` (an int s gives sub-env i s + i)."""
         n = self.num_envs
         seeds: list[int | None]
         if seed is None:
@@ -150,10 +163,14 @@ class ServoPneumaticVectorEnv(VectorEnv):
             seeds = list(seed)  # type: ignore[arg-type]  # a list of seeds (or None each)
             if len(seeds) != n:
                 raise ValueError(f"seed list has {len(seeds)} entries, num_envs = {n}")
+        rows: Sequence[int] = range(n)
+        if options is not None and "reset_mask" in options:
+            options = dict(options)  # the caller's dict stays as it was
+            rows = np.flatnonzero(_check_reset_mask(options.pop("reset_mask"), n)).tolist()
         opts = check_options(self.spec_task, options)
-        self._reset_rows(range(n), seeds, [opts] * n)
+        self._reset_rows(rows, [seeds[i] for i in rows], [opts] * len(rows))
         infos: dict[str, Any] = {}
-        for i in range(n):
+        for i in rows:
             infos = self._add_info(infos, self.reset_info(i), i)
         return self._b.obs.copy(), infos
 
@@ -214,11 +231,18 @@ class ServoPneumaticVectorEnv(VectorEnv):
     # step --------------------------------------------------------------------
     def _advance(self, actions):
         """One batch step with autoresets: (obs, rewards, terminated, truncated, rows reset now).
-        In SameStep mode ``self._finals`` then maps each ended row to its last obs and info."""
+        In SameStep mode ``self._finals`` then maps each ended row to its last obs and info;
+        in Disabled mode no row resets, and stepping a row that ended raises."""
         b = self._b
         a = np.asarray(actions, dtype=np.float64)
         if a.shape != (self.num_envs, 2):
             raise ValueError(f"actions must have shape ({self.num_envs}, 2), got {a.shape}")
+        if self.autoreset_mode == AutoresetMode.DISABLED and self._needs_reset.any():
+            ended = np.flatnonzero(self._needs_reset).tolist()
+            raise ValueError(
+                f"sub-envs {ended} ended and autoreset_mode is Disabled: reset them first, e.g. "
+                "reset(options={'reset_mask': mask}) with mask = terminated | truncated"
+            )
         if K.pre_step(a, b.ring, b.counters, b.currents, b.config) >= 0:
             raise ValueError("actions must be finite")
         advance_batch(b.states, b.hists, b.prms, b.currents, b.f_ext, b.h, b.n_sub, b.diags, self.parallel)
@@ -243,6 +267,9 @@ class ServoPneumaticVectorEnv(VectorEnv):
                 self._reset_row(i)
                 rewards[i] = 0.0
                 terminated[i] = truncated[i] = False
+            self._needs_reset = terminated | truncated
+        elif self.autoreset_mode == AutoresetMode.DISABLED:
+            redo = np.zeros(0, dtype=np.int64)
             self._needs_reset = terminated | truncated
         else:  # SAME_STEP
             redo = np.flatnonzero(terminated | truncated)

@@ -4,7 +4,7 @@ the 1.x attribute API (get_attr / set_attr / call) and render()."""
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.vector import SyncVectorEnv
+from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
 N, T = 3, 4  # sub-envs, time limit (short: the rollout crosses autoresets)
 
@@ -113,3 +113,72 @@ def test_render_first_env_or_the_ones_asked_for():
         gym.make_vec("ServoPneumatic-v0", num_envs=2, render_mode="human")
     venv.close()
     two.close()
+
+
+def _pair(env_id, mode, n=N, t=5):
+    native = gym.make_vec(env_id, num_envs=n, max_episode_steps=t, autoreset_mode=mode)
+    sync = SyncVectorEnv([lambda: gym.make(env_id, max_episode_steps=t) for _ in range(n)], autoreset_mode=mode)
+    return native, sync
+
+
+def _same_reset(native, sync, where, **kw):
+    (o1, i1), (o2, i2) = native.reset(**kw), sync.reset(**kw)
+    assert np.array_equal(o1, o2), where
+    assert_same_info(i1, i2, where)
+
+
+@pytest.mark.parametrize("mode", ["NextStep", "SameStep", "Disabled"])
+def test_partial_resets_identical_to_sync_vector_env(env_id, mode):
+    """reset(options={"reset_mask": m}) with seeds, without, and with other options; in Disabled
+    mode the caller resets every ended sub-env so, as Gymnasium requires."""
+    native, sync = _pair(env_id, mode)
+    _same_reset(native, sync, "reset", seed=3)
+    acts = np.random.default_rng(2).uniform(-1, 1, (16, N, 2)).astype(np.float32)
+    ends = 0
+    for k, a in enumerate(acts):
+        r1, r2 = native.step(a), sync.step(a)
+        for x, y in zip(r1[:4], r2[:4]):
+            assert np.array_equal(x, y) and x.dtype == y.dtype, (mode, k)
+        assert_same_info(r1[4], r2[4], f"step {k}")
+        ended = r1[2] | r1[3]
+        ends += int(ended.sum())
+        if k == 1:  # sub-env 1 restarts early, seeded: from now on the sub-envs end at different steps
+            _same_reset(native, sync, f"mask {k}", seed=11, options={"reset_mask": np.array([False, True, False])})
+        elif k == 10:  # with a reset option beside the mask, no seed (each continues its generator)
+            m = np.array([True, False, True])
+            _same_reset(native, sync, f"mask {k}", options={"reset_mask": m, "x0_m": 0.01})
+        elif ended.any() and (mode == "Disabled" or k % 2 == 0):  # other modes: before their autoreset
+            _same_reset(native, sync, f"ended {k}", options={"reset_mask": ended})
+    assert ends >= N  # the rollout crossed episode ends
+
+
+def test_disabled_autoreset_refuses_to_step_an_ended_sub_env():
+    venv = gym.make_vec("ServoPneumatic-v0", num_envs=2, max_episode_steps=2, autoreset_mode="Disabled")
+    assert venv.metadata["autoreset_mode"] == AutoresetMode.DISABLED
+    venv.reset(seed=0)
+    a = np.zeros((2, 2), np.float32)
+    venv.step(a)
+    _, _, te, tr, _ = venv.step(a)
+    assert tr.all()
+    snap = venv._b.states.copy()
+    with pytest.raises(ValueError, match=r"sub-envs \[0, 1\] ended"):
+        venv.step(a)
+    assert np.array_equal(venv._b.states, snap)  # nothing stepped
+    venv.reset(options={"reset_mask": np.array([True, False])})
+    with pytest.raises(ValueError, match=r"sub-envs \[1\] ended"):
+        venv.step(a)
+    venv.reset(options={"reset_mask": np.array([False, True])})
+    venv.step(a)
+
+
+def test_reset_mask_is_checked_as_sync_vector_env_does_and_options_are_not_mutated():
+    venv = gym.make_vec("ServoPneumatic-v0", num_envs=2)
+    venv.reset(seed=0)
+    for bad, exc in (([True, False], TypeError), (np.array([1, 0]), TypeError), (np.array([True]), ValueError)):
+        with pytest.raises(exc, match="reset_mask"):
+            venv.reset(options={"reset_mask": bad})
+    with pytest.raises(ValueError, match="reset_mask"):
+        venv.reset(options={"reset_mask": np.zeros(2, bool)})
+    options = {"reset_mask": np.array([False, True])}
+    venv.reset(options=options)
+    assert "reset_mask" in options
