@@ -1,7 +1,10 @@
 """Gymnasium environments: ``ServoPneumatic-v0`` (position) and ``ServoPneumaticForce-v0`` (force).
 
 ``register_envs()`` runs on ``import pneumatic_gym``; the registration owns the time limit
-and the native batched env (``gymnasium.make_vec(id, num_envs=N)``).
+and the native batched env (``gymnasium.make_vec(id, num_envs=N)``). Without that import,
+``gym.make("pneumatic_gym:ServoPneumatic-v0")`` imports the package itself (Gymnasium's
+``module:id`` form): Gymnasium 1.x dropped the entry-point plugin discovery of 0.26-0.29, so
+no installed metadata can register the bare ids in a fresh interpreter.
 """
 
 from __future__ import annotations
@@ -12,6 +15,8 @@ MAX_EPISODE_STEPS = 2000
 """Registered time limit: 2 s at the default control_dt_s = 1 ms."""
 
 ENV_IDS = {"ServoPneumatic-v0": "position", "ServoPneumaticForce-v0": "force"}
+ENTRY_MODULE = "pneumatic_gym.envs.pneumatic_gym"
+"""Module of both entry points; its last name is the heading of ``gymnasium.pprint_registry()``."""
 """The registry: every env id and its task (the one place that says which id is which task)."""
 
 
@@ -49,8 +54,8 @@ def register_envs() -> None:
             continue
         gym.register(
             id=env_id,
-            entry_point="pneumatic_gym.envs.servo_env:ServoPneumaticEnv",
-            vector_entry_point="pneumatic_gym.envs.vector_env:ServoPneumaticVectorEnv",
+            entry_point=f"{ENTRY_MODULE}:ServoPneumaticEnv",
+            vector_entry_point=f"{ENTRY_MODULE}:ServoPneumaticVectorEnv",
             max_episode_steps=MAX_EPISODE_STEPS,
             kwargs={"task": task},
         )
