@@ -31,6 +31,15 @@ AIR_REFERENCE_FLOW_KG_PER_S = 1e-4
 """mdot_ref: about one fully open ø10-cylinder valve at 6 bar gauge, so the air term is O(w_air)."""
 
 
+_WEIGHT_KWARGS = {
+    "tracking": "tracking_weight",
+    "action_rate": "action_rate_weight",
+    "air": "air_weight",
+    "kernel": "tracking_kernel_weight",
+}
+"""RewardWeights field -> the env argument that sets it (what an error names)."""
+
+
 @dataclass(frozen=True)
 class RewardWeights:
     """Weights of the reward terms (dimensionless)."""
@@ -44,14 +53,24 @@ class RewardWeights:
     """width e_k of the sharp kernel, in the task's unit (m or N)"""
 
     def __post_init__(self) -> None:
-        for name in ("tracking", "action_rate", "air", "kernel"):
+        for name, kwarg in _WEIGHT_KWARGS.items():
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-                raise ValueError(f"{name} weight = {v!r}: need a finite number >= 0")
+            if (
+                isinstance(v, (bool, np.bool_))
+                or not isinstance(v, (int, float, np.integer, np.floating))
+                or not math.isfinite(v)
+                or v < 0
+            ):
+                raise ValueError(f"{kwarg} = {v!r}: need a finite number >= 0")
         if self.kernel > 1:
             raise ValueError(f"tracking_kernel_weight = {self.kernel!r}: valid [0, 1]")
         v = self.kernel_scale
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+        if (
+            isinstance(v, (bool, np.bool_))
+            or not isinstance(v, (int, float, np.integer, np.floating))
+            or not math.isfinite(v)
+            or v <= 0
+        ):
             raise ValueError(f"tracking_kernel_scale = {v!r}: need a finite number > 0 (m or N)")
 
 

@@ -17,17 +17,37 @@ the first), which is what ``VecVideoRecorder`` records, one frame per step, so
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.envs.registration import load_env_creator
 from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
+from . import ENV_IDS
 from .episode import check_options
 from .info import step_info
 from .vector_env import ServoPneumaticVectorEnv
+
+
+def _check_native(env_id) -> None:
+    """ValueError naming the supported ids unless ``env_id`` (or ``"module:id"``, Gymnasium's
+    form) is registered with the native batch as its vector entry point; checked before
+    ``make_vec``, which would fail on another env with an unrelated TypeError."""
+    supported = f"SB3VecEnv runs the native batch of {list(ENV_IDS)} (or 'pneumatic_gym:<id>')"
+    if not isinstance(env_id, str):
+        raise ValueError(f"env_id = {env_id!r}: {supported}")
+    module, _, name = env_id.rpartition(":")
+    if module:
+        importlib.import_module(module)  # what gym.make_vec does for this form (registers the ids)
+    spec = gym.registry.get(name)
+    entry = None if spec is None else spec.vector_entry_point
+    creator = load_env_creator(entry) if isinstance(entry, str) else entry
+    if not (isinstance(creator, type) and issubclass(creator, ServoPneumaticVectorEnv)):
+        raise ValueError(f"env_id = {env_id!r}: {supported}")
 
 
 class SB3VecEnv(VecEnv):
@@ -35,6 +55,7 @@ class SB3VecEnv(VecEnv):
     (plus ``render_mode`` and ``render_envs``, see the module docstring)."""
 
     def __init__(self, env_id: str = "ServoPneumatic-v0", num_envs: int = 1, **env_kwargs: Any):
+        _check_native(env_id)
         venv = gym.make_vec(env_id, num_envs=num_envs, autoreset_mode=AutoresetMode.SAME_STEP, **env_kwargs)
         if not isinstance(venv, ServoPneumaticVectorEnv):
             raise ValueError(f"{env_id!r} does not build a ServoPneumaticVectorEnv")

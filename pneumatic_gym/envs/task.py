@@ -48,6 +48,38 @@ def _positive(name, v, unit):
     return float(v)
 
 
+def _is_number(v) -> bool:
+    """A finite real number (a bool is not one: True would silently read as 1)."""
+    return (
+        not isinstance(v, (bool, np.bool_))
+        and isinstance(v, (int, float, np.integer, np.floating))
+        and math.isfinite(v)
+    )
+
+
+def _check_types(spec) -> None:
+    """Every bool / int / float field is of its annotated type, before any value is used: a
+    string would otherwise pass where truthiness is read (``randomize="False"`` is True)."""
+    for f in fields(spec):
+        v = getattr(spec, f.name)
+        if f.type == "bool" and not isinstance(v, (bool, np.bool_)):
+            raise ValueError(f"{f.name} = {v!r}: expected a bool (True or False), got {type(v).__name__}")
+        if f.type == "float" and not _is_number(v):
+            raise ValueError(f"{f.name} = {v!r}: expected a finite number (float), got {type(v).__name__}")
+        if f.type == "int" and not (_is_number(v) and isinstance(v, (int, np.integer))):
+            raise ValueError(f"{f.name} = {v!r}: expected an integer, got {type(v).__name__}")
+    if not isinstance(spec.preview_steps, (Sequence, np.ndarray)) or isinstance(spec.preview_steps, str):
+        raise ValueError(f"preview_steps = {spec.preview_steps!r}: expected a sequence of integers >= 1")
+    steps = tuple(spec.preview_steps)
+    if not steps or any(isinstance(p, (bool, np.bool_)) or not isinstance(p, (int, np.integer)) for p in steps):
+        raise ValueError(f"preview_steps = {spec.preview_steps!r}: expected a non-empty sequence of integers >= 1")
+    force = spec.force_range_n
+    if not isinstance(force, (Sequence, np.ndarray)) or isinstance(force, str) or len(force) != 2:
+        raise ValueError(f"force_range_n = {force!r}: expected a pair (lo, hi) of numbers [N]")
+    if not all(_is_number(x) for x in force):
+        raise ValueError(f"force_range_n = {force!r}: expected a pair (lo, hi) of finite numbers [N]")
+
+
 def _arg(default, doc: str, *, factory=None):
     """A TaskSpec field: the default and the one-line description of the env argument."""
     if factory is not None:
@@ -96,6 +128,7 @@ class TaskSpec:
     nominal_params: ActuatorParams | None = _arg(None, "nominal actuator; None = ActuatorParams.paper()")
 
     def __post_init__(self):
+        _check_types(self)
         if self.ranges is None:
             object.__setattr__(self, "ranges", RandomizationRanges())
         elif isinstance(self.ranges, Mapping):  # the JSON form (train.py --randomization, config.yaml)
@@ -119,7 +152,7 @@ class TaskSpec:
             )
         _positive("max_current_a", self.max_current_a, "A")
         _positive("reference_duration_s", self.reference_duration_s, "s")
-        if any(int(p) != p or p < 1 for p in self.preview_steps):
+        if any(p < 1 for p in self.preview_steps):
             raise ValueError(f"preview_steps = {self.preview_steps!r}: need integers >= 1")
         lo, hi = self.force_range_n
         if not (0.0 <= lo < hi and math.isfinite(hi)):

@@ -95,9 +95,19 @@ class ServoPneumaticVectorEnv(VectorEnv):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs = {num_envs!r} must be an integer >= 1")
         if max_episode_steps is not None and (
-            not isinstance(max_episode_steps, (int, np.integer)) or max_episode_steps < 1
+            isinstance(max_episode_steps, bool)
+            or not isinstance(max_episode_steps, (int, np.integer))
+            or max_episode_steps < 1
         ):
             raise ValueError(f"max_episode_steps = {max_episode_steps!r} must be None or an integer >= 1")
+        if parallel is not None and not isinstance(parallel, (bool, np.bool_)):
+            raise ValueError(
+                f"parallel = {parallel!r}: expected None (automatic) or a bool, got {type(parallel).__name__}"
+            )
+        if isinstance(render_envs, (str, bytes)) or any(
+            isinstance(i, (bool, np.bool_)) or not isinstance(i, (int, np.integer)) for i in render_envs
+        ):
+            raise ValueError(f"render_envs = {render_envs!r}: expected a sequence of sub-env indices (integers)")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode = {render_mode!r}: the batched env renders 'rgb_array' (or None)")
         self.render_envs = tuple(int(i) for i in render_envs)
@@ -310,8 +320,9 @@ class ServoPneumaticVectorEnv(VectorEnv):
     def _get_rows(self, name: str, rows) -> tuple[Any, ...]:
         if name in self._env_attrs:
             vals = [self._env_attrs[name][i] for i in rows]
-            if any(v is _MISSING for v in vals):
-                raise AttributeError(f"attribute {name!r} was set on some sub-envs only; not on {list(rows)}")
+            lacking = [int(i) for i, v in zip(rows, vals) if v is _MISSING]
+            if lacking:
+                raise AttributeError(f"attribute {name!r} was set on some sub-envs only; not on {lacking}")
             return tuple(vals)
         if name in _PER_ENV:
             return tuple(_PER_ENV[name](self, i) for i in rows)

@@ -5,6 +5,7 @@ import textwrap
 from dataclasses import fields
 
 import gymnasium as gym
+import numpy as np
 import pytest
 
 from pneumatic_gym.envs.servo_env import ServoPneumaticEnv
@@ -58,3 +59,55 @@ def test_control_dt_of_a_registered_id_is_the_envs_own(env_id):
     env.close()
     with pytest.raises(ValueError, match="valid"):
         control_dt_s("ServoPneumatic-v9")
+
+
+def _fields_of(kind: str) -> list[str]:
+    return [f.name for f in fields(TaskSpec) if f.type == kind]
+
+
+def test_every_bool_and_float_argument_is_type_checked():
+    """A string (or a number for a bool) raises ValueError naming the argument and its type;
+    ``randomize="False"`` must not read as True."""
+    bools, floats = _fields_of("bool"), _fields_of("float")
+    assert "randomize" in bools and "control_dt_s" in floats and "contact_stiffness_n_per_m" in floats
+    for name in bools:
+        for bad in ("False", 0, None):
+            with pytest.raises(ValueError, match=rf"^{name} = .*expected a bool"):
+                make_spec(**{name: bad})
+    for name in floats:
+        for bad in ("0.001", None, float("nan"), True):
+            with pytest.raises(ValueError, match=rf"^{name} = .*expected a finite number"):
+                make_spec(**{name: bad})
+    with pytest.raises(ValueError, match="randomize"):
+        gym.make("ServoPneumatic-v0", randomize="False")
+    spec = make_spec(
+        randomize=np.False_, include_spools=True, max_current_a=np.float32(0.4), contact_damping_n_s_per_m=20
+    )
+    assert spec.randomize is False and spec.include_spools is True
+
+
+def test_sequence_arguments_are_type_checked():
+    for bad in ([], [True], ["10"], [10.0], "10"):
+        with pytest.raises(ValueError, match="preview_steps"):
+            make_spec(preview_steps=bad)
+    for bad in (("2", 30.0), (2.0,), 30.0, (2.0, float("inf"))):
+        with pytest.raises(ValueError, match="force_range_n"):
+            make_spec(force_range_n=bad)
+    assert make_spec(preview_steps=np.array([5, 9]), force_range_n=[1, 20]).preview_steps == (5, 9)
+
+
+def test_reward_weight_errors_name_the_argument():
+    for name in ("tracking_weight", "action_rate_weight", "air_weight", "tracking_kernel_weight"):
+        with pytest.raises(ValueError, match=rf"^{name} = -1"):
+            make_spec(**{name: -1.0})
+
+
+def test_vector_env_arguments_are_type_checked():
+    for kw, name in (
+        ({"parallel": "False"}, "parallel"),
+        ({"max_episode_steps": True}, "max_episode_steps"),
+        ({"render_envs": ["0"]}, "render_envs"),
+        ({"randomize": "False"}, "randomize"),
+    ):
+        with pytest.raises(ValueError, match=name):
+            gym.make_vec("ServoPneumatic-v0", num_envs=2, **kw)

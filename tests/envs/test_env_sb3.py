@@ -138,3 +138,21 @@ def test_rl_zoo_record_video_env_plays_in_real_time(tmp_path):
 
     env = utils.create_test_env("ServoPneumatic-v0", n_envs=1, hyperparams={}, env_kwargs={"render_mode": "rgb_array"})
     assert _record_seconds(env, tmp_path, 200) == pytest.approx(0.2, rel=0.05)
+
+
+def test_other_ids_are_refused_naming_the_supported_ones_and_the_module_form_works():
+    with pytest.raises(ValueError, match=r"CartPole-v1.*ServoPneumatic-v0"):
+        SB3VecEnv("CartPole-v1")
+    with pytest.raises(ValueError, match="ServoPneumaticForce-v0"):
+        SB3VecEnv("NoSuchEnv-v0")
+    venv = SB3VecEnv("pneumatic_gym:ServoPneumaticForce-v0", num_envs=1)
+    assert venv.spec_task.task == "force"
+
+
+def test_get_attr_error_names_the_sub_envs_that_lack_the_attribute():
+    venv = SB3VecEnv("ServoPneumatic-v0", num_envs=4)
+    venv.set_attr("tag", "x", indices=[1, 2])
+    with pytest.raises(AttributeError, match=r"not on \[0, 3\]$"):
+        venv.get_attr("tag")
+    with pytest.raises(AttributeError, match=r"not on \[3\]$"):
+        venv.get_attr("tag", indices=[2, 3])
