@@ -11,23 +11,43 @@ in ``indices`` only (``env_method("reset", indices=[0])`` resets sub-env 0 alone
 batch cannot honour a call (changing what all sub-envs share) it raises instead.
 ``render_mode="rgb_array"``: ``get_images()`` draws the sub-envs in ``render_envs`` (default
 the first), which is what ``VecVideoRecorder`` records, one frame per step, so
-``metadata["render_fps"]`` is 1 / control_dt_s (real time). Needs ``stable-baselines3``
+``metadata["render_fps"]`` is 1 / control_dt_s (real time), as for the single env. Needs ``stable-baselines3``
 (``pip install pneumatic_gym[rl]``).
 """
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.envs.registration import load_env_creator
 from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
+from . import ENV_IDS
+from .episode import check_options
 from .info import step_info
-from .task import check_options
 from .vector_env import ServoPneumaticVectorEnv
+
+
+def _check_native(env_id) -> None:
+    """ValueError naming the supported ids unless ``env_id`` (or ``"module:id"``, Gymnasium's
+    form) is registered with the native batch as its vector entry point; checked before
+    ``make_vec``, which would fail on another env with an unrelated TypeError."""
+    supported = f"SB3VecEnv runs the native batch of {list(ENV_IDS)} (or 'pneumatic_gym:<id>')"
+    if not isinstance(env_id, str):
+        raise ValueError(f"env_id = {env_id!r}: {supported}")
+    module, _, name = env_id.rpartition(":")
+    if module:
+        importlib.import_module(module)  # what gym.make_vec does for this form (registers the ids)
+    spec = gym.registry.get(name)
+    entry = None if spec is None else spec.vector_entry_point
+    creator = load_env_creator(entry) if isinstance(entry, str) else entry
+    if not (isinstance(creator, type) and issubclass(creator, ServoPneumaticVectorEnv)):
+        raise ValueError(f"env_id = {env_id!r}: {supported}")
 
 
 class SB3VecEnv(VecEnv):
@@ -35,6 +55,7 @@ class SB3VecEnv(VecEnv):
     (plus ``render_mode`` and ``render_envs``, see the module docstring)."""
 
     def __init__(self, env_id: str = "ServoPneumatic-v0", num_envs: int = 1, **env_kwargs: Any):
+        _check_native(env_id)
         venv = gym.make_vec(env_id, num_envs=num_envs, autoreset_mode=AutoresetMode.SAME_STEP, **env_kwargs)
         if not isinstance(venv, ServoPneumaticVectorEnv):
             raise ValueError(f"{env_id!r} does not build a ServoPneumaticVectorEnv")
@@ -42,8 +63,9 @@ class SB3VecEnv(VecEnv):
         self._actions: np.ndarray | None = None
         self._seed_rng = np.random.default_rng()  # seed(None) draws here, not from the global np.random
         super().__init__(num_envs, venv.single_observation_space, venv.single_action_space)
-        # VecVideoRecorder takes a frame after every step: one frame per control step is real time
-        self.metadata: dict[str, Any] = {**self.metadata, "render_fps": 1.0 / venv.control_dt_s}
+        # VecVideoRecorder takes a frame after every step; the native env's render_fps is the
+        # rate that plays such frames in real time (render.video_fps), the single env's too
+        self.metadata: dict[str, Any] = {**self.metadata, "render_fps": venv.metadata["render_fps"]}
 
     # what classical controllers read (obs_layout[key] slices, SI = obs * obs_scale[key])
     obs_layout = property(lambda self: self.venv.obs_layout)

@@ -11,6 +11,9 @@ Autoreset: Gymnasium 1.x defaults to ``AutoresetMode.NEXT_STEP`` and so does thi
 resets it and returns the first observation with reward 0 and both flags False.
 ``autoreset_mode="SameStep"`` resets inside the ending step instead and puts the last
 observation in ``info["final_obs"]`` and its info in ``info["final_info"]``.
+``autoreset_mode="Disabled"`` never resets: the caller resets ended sub-envs with a partial
+reset, ``reset(options={"reset_mask": terminated | truncated})`` (any mode accepts it), and a
+step with an ended sub-env not reset raises ``ValueError``.
 
 Infos have exactly the layout ``SyncVectorEnv`` gives over the single env (``info.py``).
 The Gymnasium 1.x attribute API works per sub-env: ``get_attr("params")`` is a tuple of each
@@ -18,7 +21,9 @@ sub-env's ActuatorParams, ``get_attr("nominal_params")`` the shared value once p
 ``call("reset", seed=..)`` / ``call("render")`` act on each sub-env. What the batch shares
 (task, spaces, time step, nominal plant) is fixed at construction: ``set_attr`` on it raises;
 new attributes are stored per sub-env. ``render_mode="rgb_array"``: ``render()`` returns a
-tuple of frames of the sub-envs in ``render_envs`` (default: the first).
+tuple of frames of the sub-envs in ``render_envs`` (default: the first), each redrawn every
+``render_every_steps`` steps, with ``metadata["render_fps"]`` = 1 / control_dt_s as the single
+env's (a frame per step is real time).
 """
 
 from __future__ import annotations
@@ -34,9 +39,12 @@ from gymnasium.vector.utils import batch_space
 
 from ..integrator import advance_batch
 from . import kernels as K
+from .batch import Batch
+from .episode import check_options, draw_episode
 from .info import INFO_KEYS, copy_info, episode_info, step_info, step_infos  # noqa: F401  (INFO_KEYS re-exported)
+from .render import RENDER_FPS, RENDER_MODES, FrameCache, frame_rate, video_fps
 from .rewards import TERM_NAMES
-from .task import OBS_BOUND, RENDER_FPS, RENDER_MODES, Batch, check_options, draw_episode, frame_rate, make_spec
+from .task import OBS_BOUND, make_spec
 
 _MISSING = object()
 _PER_ENV = {
@@ -54,6 +62,15 @@ _SINGLE_ALIASES: dict[str, str] = {
     "unwrapped": "",
 }
 """Sub-env attributes that the batch holds under another name."""
+
+
+def _check_reset_mask(mask, n: int) -> np.ndarray:
+    """``options["reset_mask"]`` as SyncVectorEnv accepts it: a bool ndarray (n,) with a True."""
+    if not isinstance(mask, np.ndarray) or mask.dtype != np.bool_:
+        raise TypeError(f"options['reset_mask'] must be a numpy bool array, got {mask!r}")
+    if mask.shape != (n,) or not mask.any():
+        raise ValueError(f"options['reset_mask'] must have shape ({n},) and a True entry, got {mask!r}")
+    return mask
 
 
 class ServoPneumaticVectorEnv(VectorEnv):
@@ -78,17 +95,25 @@ class ServoPneumaticVectorEnv(VectorEnv):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs = {num_envs!r} must be an integer >= 1")
         if max_episode_steps is not None and (
-            not isinstance(max_episode_steps, (int, np.integer)) or max_episode_steps < 1
+            isinstance(max_episode_steps, bool)
+            or not isinstance(max_episode_steps, (int, np.integer))
+            or max_episode_steps < 1
         ):
             raise ValueError(f"max_episode_steps = {max_episode_steps!r} must be None or an integer >= 1")
+        if parallel is not None and not isinstance(parallel, (bool, np.bool_)):
+            raise ValueError(
+                f"parallel = {parallel!r}: expected None (automatic) or a bool, got {type(parallel).__name__}"
+            )
+        if isinstance(render_envs, (str, bytes)) or any(
+            isinstance(i, (bool, np.bool_)) or not isinstance(i, (int, np.integer)) for i in render_envs
+        ):
+            raise ValueError(f"render_envs = {render_envs!r}: expected a sequence of sub-env indices (integers)")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode = {render_mode!r}: the batched env renders 'rgb_array' (or None)")
         self.render_envs = tuple(int(i) for i in render_envs)
         if not self.render_envs or any(not 0 <= i < num_envs for i in self.render_envs):
             raise ValueError(f"render_envs = {render_envs!r} must name sub-envs in [0, {num_envs})")
         self.autoreset_mode = AutoresetMode(autoreset_mode)
-        if self.autoreset_mode == AutoresetMode.DISABLED:
-            raise ValueError("autoreset_mode DISABLED is not supported; use NextStep or SameStep")
         self.spec_task = make_spec(**kwargs)
         self.num_envs = int(num_envs)
         self.max_episode_steps = max_episode_steps
@@ -98,7 +123,8 @@ class ServoPneumaticVectorEnv(VectorEnv):
         self.sim_dt_s = self.spec_task.sim_dt_s
         self.n_substeps = self.spec_task.n_substeps
         self.nominal_params = self.spec_task.nominal_params
-        self.render_every_steps, fps = frame_rate(self.control_dt_s)
+        self.render_every_steps, _ = frame_rate(self.control_dt_s)
+        fps = video_fps(render_mode, self.control_dt_s)  # as the single env's with this render_mode
         self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode, "render_fps": fps}
         self.single_metadata = {"render_modes": list(RENDER_MODES), "render_fps": fps}
         self._b = Batch(self.spec_task, self.num_envs, self.spec_task.history_rows())
@@ -116,6 +142,7 @@ class ServoPneumaticVectorEnv(VectorEnv):
         self._env_attrs: dict[str, list] = {}  # attributes set with set_attr, per sub-env
         self._traces: dict[int, Any] = {}
         self._renderers: dict[int, Any] = {}
+        self._frame_caches: dict[int, FrameCache] = {}
         self._finals: dict[int, tuple] = {}  # SameStep: row -> (last obs, last step info)
         self._ep_infos: list[dict] = [{}] * self.num_envs  # each row's episode_info()
         self._ep_arrays: dict | None = None  # the same in SyncVectorEnv's layout, updated row by row on resets
@@ -132,7 +159,10 @@ class ServoPneumaticVectorEnv(VectorEnv):
 
     # reset -------------------------------------------------------------------
     def reset(self, *, seed: int | list | None = None, options: dict | None = None):
-        """Reset all sub-envs; ``options`` (as for the single env) apply to every sub-env."""
+        """Reset all sub-envs, or those of ``options["reset_mask"]`` (Gymnasium 1.x partial
+        reset: a bool array of shape (num_envs,); the others keep running and their info
+        entries are masked out). The other ``options`` (as for the single env) apply to every
+        sub-env reset; seeds follow :class:`SyncVectorEnv` (an int s gives sub-env i s + i)."""
         n = self.num_envs
         seeds: list[int | None]
         if seed is None:
@@ -143,10 +173,14 @@ class ServoPneumaticVectorEnv(VectorEnv):
             seeds = list(seed)  # type: ignore[arg-type]  # a list of seeds (or None each)
             if len(seeds) != n:
                 raise ValueError(f"seed list has {len(seeds)} entries, num_envs = {n}")
+        rows: Sequence[int] = range(n)
+        if options is not None and "reset_mask" in options:
+            options = dict(options)  # the caller's dict stays as it was
+            rows = np.flatnonzero(_check_reset_mask(options.pop("reset_mask"), n)).tolist()
         opts = check_options(self.spec_task, options)
-        self._reset_rows(range(n), seeds, [opts] * n)
+        self._reset_rows(rows, [seeds[i] for i in rows], [opts] * len(rows))
         infos: dict[str, Any] = {}
-        for i in range(n):
+        for i in rows:
             infos = self._add_info(infos, self.reset_info(i), i)
         return self._b.obs.copy(), infos
 
@@ -207,11 +241,18 @@ class ServoPneumaticVectorEnv(VectorEnv):
     # step --------------------------------------------------------------------
     def _advance(self, actions):
         """One batch step with autoresets: (obs, rewards, terminated, truncated, rows reset now).
-        In SameStep mode ``self._finals`` then maps each ended row to its last obs and info."""
+        In SameStep mode ``self._finals`` then maps each ended row to its last obs and info;
+        in Disabled mode no row resets, and stepping a row that ended raises."""
         b = self._b
         a = np.asarray(actions, dtype=np.float64)
         if a.shape != (self.num_envs, 2):
             raise ValueError(f"actions must have shape ({self.num_envs}, 2), got {a.shape}")
+        if self.autoreset_mode == AutoresetMode.DISABLED and self._needs_reset.any():
+            ended = np.flatnonzero(self._needs_reset).tolist()
+            raise ValueError(
+                f"sub-envs {ended} ended and autoreset_mode is Disabled: reset them first, e.g. "
+                "reset(options={'reset_mask': mask}) with mask = terminated | truncated"
+            )
         if K.pre_step(a, b.ring, b.counters, b.currents, b.config) >= 0:
             raise ValueError("actions must be finite")
         advance_batch(b.states, b.hists, b.prms, b.currents, b.f_ext, b.h, b.n_sub, b.diags, self.parallel)
@@ -236,6 +277,9 @@ class ServoPneumaticVectorEnv(VectorEnv):
                 self._reset_row(i)
                 rewards[i] = 0.0
                 terminated[i] = truncated[i] = False
+            self._needs_reset = terminated | truncated
+        elif self.autoreset_mode == AutoresetMode.DISABLED:
+            redo = np.zeros(0, dtype=np.int64)
             self._needs_reset = terminated | truncated
         else:  # SAME_STEP
             redo = np.flatnonzero(terminated | truncated)
@@ -276,8 +320,9 @@ class ServoPneumaticVectorEnv(VectorEnv):
     def _get_rows(self, name: str, rows) -> tuple[Any, ...]:
         if name in self._env_attrs:
             vals = [self._env_attrs[name][i] for i in rows]
-            if any(v is _MISSING for v in vals):
-                raise AttributeError(f"attribute {name!r} was set on some sub-envs only; not on {list(rows)}")
+            lacking = [int(i) for i, v in zip(rows, vals) if v is _MISSING]
+            if lacking:
+                raise AttributeError(f"attribute {name!r} was set on some sub-envs only; not on {lacking}")
             return tuple(vals)
         if name in _PER_ENV:
             return tuple(_PER_ENV[name](self, i) for i in rows)
@@ -348,9 +393,11 @@ class ServoPneumaticVectorEnv(VectorEnv):
         from .render import Trace
 
         self._traces[i] = Trace(self.control_dt_s)
+        self._frame_caches.setdefault(i, FrameCache(self.render_every_steps)).reset()
         self._trace_push(i)
 
     def _trace_push(self, i: int) -> None:
+        self._frame_caches[i].tick()
         v = self._b.outputs[i]
         self._traces[i].push(v[K.OUT_X], v[K.OUT_REF], v[K.OUT_FORCE], v[K.OUT_P1], v[K.OUT_P2])
 
@@ -365,7 +412,8 @@ class ServoPneumaticVectorEnv(VectorEnv):
 
         if i not in self._renderers:
             self._renderers[i] = Renderer(self.spec_task, self.render_mode)
-        return self._renderers[i].draw(self._b.states[i], self._traces[i], self._b.params[i])
+        renderer = self._renderers[i]
+        return self._frame_caches[i].get(lambda: renderer.draw(self._b.states[i], self._traces[i], self._b.params[i]))
 
     def render(self) -> tuple | None:
         """Frames (``rgb_array``) of the sub-envs in ``render_envs``, as a tuple; None without a render_mode."""
