@@ -15,9 +15,6 @@ from tools.check_site import check_readme, check_site
 from tools.griffe_roles import documented_modules
 
 ROOT = Path(__file__).parents[1]
-OTHERS_LISTS = {"identification/index.html"}
-"""Pages whose lists another change fixes (identification.md:102 lacks the blank line before its
-numbered list): their list findings are left out here; links and roles are still checked."""
 
 
 @pytest.fixture(scope="module")
@@ -44,8 +41,7 @@ def html(site, page):
 
 
 def test_links_anchors_lists_and_roles(site):
-    problems = [p for p in check_site(site) if not (p.split(":")[0] in OTHERS_LISTS and "list marker" in p)]
-    assert problems == []
+    assert check_site(site) == []
     assert check_readme(site) == []
 
 
