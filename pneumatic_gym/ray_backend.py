@@ -56,7 +56,7 @@ def init_ray(address: str | None = None, workers: int | None = None):
     """Connect to ``address`` (a running cluster; ``"auto"``: the one on this machine) or start
     an embedded local instance with ``workers`` CPUs (default: all cores). Reuses an
     instance that is already up. Workers get the repository on PYTHONPATH, so they import
-    ``agents`` and ``experiments`` from any working directory (on a cluster the checkout must
+    ``pneumatic_gym``, ``studies`` and the shipped ``agents/policies`` from any working directory (on a cluster the checkout must
     lie at the same path on every node; docs/distributed.md)."""
     ray = require_ray("--address" if address else "--ray")
     if ray.is_initialized():

@@ -50,7 +50,12 @@ def no_ray(monkeypatch):
 
     def fake(name, globals=None, *a, **k):
         # only the project's imports fail: Ray's own threads (if an instance is up) keep theirs
-        mine = str((globals or {}).get("__name__", "")).split(".")[0] in ("agents", "experiments", "train", "evaluate")
+        mine = str((globals or {}).get("__name__", "")).split(".")[0] in (
+            "pneumatic_gym",
+            "studies",
+            "train",
+            "evaluate",
+        )
         if mine and (name == "ray" or name.startswith("ray.") or name == "optuna"):
             raise ImportError(f"No module named {name!r}")
         return real(name, globals, *a, **k)
@@ -66,7 +71,7 @@ def test_without_ray_the_flags_say_how_to_get_it(no_ray, tmp_path):
     with pytest.raises(SystemExit, match=r"pneumatic_gym\[ray\]"):
         train.main(["--seeds", "0,1", "--ray", "--runs-dir", str(tmp_path)])
     with pytest.raises(SystemExit, match=r"pneumatic_gym\[ray\]"):
-        evaluate.main(["--agents", "pid", "--grid", "load_mass_kg=0:1:2", "--ray", "--out", str(tmp_path)])
+        evaluate.main(["--agents", "pid", "--grid", "load_mass_kg=0:1:2", "--ray", "--out", str(tmp_path / "map")])
     # and the in-process paths still work
     assert Engine().map(_square, [2])[0].value == 4
 
@@ -83,4 +88,4 @@ def test_address_without_a_cluster_is_a_clear_error(monkeypatch, tmp_path):
 
     monkeypatch.setattr(ray_backend, "require_ray", lambda what="--ray": NoCluster)
     with pytest.raises(SystemExit, match="--address auto: no Ray cluster.*ray start --head"):
-        evaluate.main(["--agents", "pid", "--grid", "load_mass_kg=0:1:2", "--address", "auto", "--out", str(tmp_path)])
+        evaluate.main(["--agents", "pid", "--grid", "load_mass_kg=0:1:2", "--address", "auto", "--out", str(tmp_path / "map2")])
