@@ -12,7 +12,7 @@ import pytest
 PKG = Path(__file__).parents[1] / "pneumatic_gym"
 
 LAYERS = [
-    {"layout", "jit", "atomic", "cli"},  # constants, JIT options, atomic files, the CLI dialect
+    {"layout", "jit", "atomic", "runs", "cli"},  # constants, JIT options, atomic files and run folders, the CLI dialect
     {"physics", "params"},  # the model's kernels and its parameters
     {"state", "integrator", "scenarios"},
     {"simulate", "warmup"},

@@ -88,4 +88,6 @@ def test_address_without_a_cluster_is_a_clear_error(monkeypatch, tmp_path):
 
     monkeypatch.setattr(ray_backend, "require_ray", lambda what="--ray": NoCluster)
     with pytest.raises(SystemExit, match="--address auto: no Ray cluster.*ray start --head"):
-        evaluate.main(["--agents", "pid", "--grid", "load_mass_kg=0:1:2", "--address", "auto", "--out", str(tmp_path / "map2")])
+        evaluate.main(
+            ["--agents", "pid", "--grid", "load_mass_kg=0:1:2", "--address", "auto", "--out", str(tmp_path / "map2")]
+        )

@@ -1,7 +1,7 @@
 """Check a built documentation site: links and anchors resolve, lists render as lists, no raw
 Sphinx roles show.
 
-    mkdocs build --strict --site-dir /tmp/site && python -m tools.check_site /tmp/site
+    mkdocs build --strict --site-dir SITE && python -m tools.check_site SITE
 
 mkdocs' own validation (``validation:`` in mkdocs.yml, failing under ``--strict``) checks the
 links it writes from Markdown; this pass reads the HTML as a browser gets it, so it also covers
@@ -18,8 +18,8 @@ and Markdown that did not become what its author meant:
 
 from __future__ import annotations
 
-import argparse
 import re
+from dataclasses import dataclass, field
 from html.parser import HTMLParser
 from pathlib import Path
 from urllib.parse import unquote, urlsplit
@@ -143,11 +143,19 @@ def check_readme(site: Path, readme: Path = ROOT / "README.md") -> list[str]:
     return problems
 
 
+@dataclass
+class Args:
+    """Check a built site: links and anchors, list rendering, raw Sphinx roles."""
+
+    site: str = field(default="", metadata={"positional": True})
+    """the folder mkdocs built (--site-dir)"""
+
+
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("site", type=Path, help="the folder mkdocs built (--site-dir)")
-    args = ap.parse_args(argv)
-    problems = check_site(args.site) + check_readme(args.site)
+    from pneumatic_gym import cli
+
+    args = cli.parse(Args, argv, description=__doc__, prog="python -m tools.check_site")
+    problems = check_site(Path(args.site)) + check_readme(Path(args.site))
     for p in problems:
         print(p)
     print(f"{len(problems)} problem(s)")

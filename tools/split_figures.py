@@ -9,7 +9,7 @@ two columns. The pixels are the figures' own: columns are cut where the backgrou
 
 from __future__ import annotations
 
-import argparse
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -84,13 +84,22 @@ def regrid_map(src: Path, out: Path) -> Path:
     return out
 
 
+@dataclass
+class Args:
+    """Cut the wide benchmark figures for the docs' page width."""
+
+    figures: str | None = None
+    """figures folder (default: the checkout's docs/figures)"""
+
+
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--figures", type=Path, default=FIGURES, help="figures folder (default: docs/figures)")
-    args = ap.parse_args(argv)
-    for path in split_trace(args.figures / "benchmark_trace_sine_hard.png", args.figures):
+    from pneumatic_gym import cli
+
+    args = cli.parse(Args, argv, description=__doc__, prog="python -m tools.split_figures")
+    figures = Path(args.figures) if args.figures else FIGURES
+    for path in split_trace(figures / "benchmark_trace_sine_hard.png", figures):
         print(path)
-    print(regrid_map(args.figures / "robustness_shipped_rmse.png", args.figures / "robustness_shipped_rmse_grid.png"))
+    print(regrid_map(figures / "robustness_shipped_rmse.png", figures / "robustness_shipped_rmse_grid.png"))
     return 0
 
 
