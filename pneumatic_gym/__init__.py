@@ -7,9 +7,9 @@ and the Gymnasium ids
 ``ServoPneumatic-v0`` and ``ServoPneumaticForce-v0`` registered on import.
 """
 
+from .paper_runs import paper_scenarios
 from .params import PARAMETER_TABLE, ActuatorParams
 from .physics.orifice import iso6358_from_orifice, orifice_from_iso6358
-from .scenarios import paper_scenarios
 from .simulate import DEFAULT_DT_S, SimulationFault, SimulationFaultWarning, Trajectory, simulate
 from .warmup import jit_status, warmup
 

@@ -38,8 +38,8 @@ def _actions(k: int) -> np.ndarray:
 
 
 def _hash_simulations(h) -> None:
+    from .paper_runs import paper_scenarios
     from .params import ActuatorParams
-    from .scenarios import paper_scenarios
     from .simulate import simulate
 
     paper = ActuatorParams.paper()

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from pneumatic_gym import PARAMETER_TABLE, ActuatorParams, SimulationFault, SimulationFaultWarning, simulate
-from pneumatic_gym.scenarios import paper_scenarios
+from pneumatic_gym.paper_runs import paper_scenarios
 
 PAPER = ActuatorParams.paper()
 RUNS = paper_scenarios()
