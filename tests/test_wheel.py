@@ -129,7 +129,7 @@ def test_wheel_runs_baselines_benchmark_training_and_commands_outside_the_repo(w
     )
     fields = out.split()
     assert fields[fields.index("strongest") + 1] == "cascade"  # the only classical baseline
-    assert int(fields[fields.index("n") + 1]) == 6  # one reference of each kind on the nominal plant
+    assert int(fields[fields.index("n") + 1]) == 18  # one reference of each kind on the nominal, hard and light plants
     assert float(fields[fields.index("self") + 1]) == 1.0  # the cascade against itself
     assert float(fields[fields.index("mine") + 1]) > 0.0  # shut valves do not track
     assert (tmp_path / "runs" / "w" / "model.zip").exists()

@@ -136,7 +136,7 @@ def test_agents_list_takes_baseline_names_and_the_pid_always_runs_first(tmp_path
     evaluate.main(["--agents", "softpid", "--gains-dir", str(gains_dir), "--out", str(out), "--no-figures", *SMALL])
     assert list(strict_json(out / "summary.json")["agents"]) == ["pid", "softpid"]
     with pytest.raises(SystemExit, match="cascade.json"):  # registered but not tuned in this folder
-        evaluate.main(["--agents", "cascade", "--gains-dir", str(gains_dir), "--out", str(out), *SMALL])
+        evaluate.main(["--agents", "cascade", "--gains-dir", str(gains_dir), "--out", str(tmp_path / "bench2"), *SMALL])
 
 
 def test_undefined_ratios_are_null_dash_and_empty(tmp_path, gains_dir):

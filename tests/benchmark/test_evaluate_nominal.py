@@ -93,11 +93,11 @@ def test_a_policy_trained_around_another_nominal_or_other_ranges_is_flagged(tmp_
         policy("on_paper", {"randomize": True}),
         policy("own_ranges", {"randomize": True, "nominal_params": nom.to_dict(), "ranges": ranges}),
     ]
-    notes = evaluate.plant_notes(ENV_ID, evaluate.GAINS_DIR, [], pols, nom, "fit/params.json")
+    notes = evaluate.plant_notes(ENV_ID, None, [], pols, nom, "fit/params.json")
     assert len(notes) == 2
     assert notes[0].startswith("on_paper was trained on plants around the paper preset, the suite is built around fit")
     assert notes[1].startswith("own_ranges was trained with its own randomization ranges")
-    assert evaluate.plant_notes(ENV_ID, evaluate.GAINS_DIR, [], pols[1:2], ActuatorParams.paper(), "paper") == []
+    assert evaluate.plant_notes(ENV_ID, None, [], pols[1:2], ActuatorParams.paper(), "paper") == []
 
 
 def test_bad_nominal_params_get_clear_errors(tmp_path):

@@ -131,9 +131,15 @@ def test_vec_video_recorder_plays_in_real_time_over_both_vec_envs(tmp_path):
         assert _record_seconds(venv, tmp_path / name, steps) == pytest.approx(steps * dt, rel=0.05), name
 
 
-def test_rl_zoo_record_video_env_plays_in_real_time(tmp_path):
+def test_rl_zoo_record_video_env_plays_in_real_time(tmp_path, monkeypatch):
     """rl_zoo3.record_video: create_test_env(render_mode="rgb_array") under VecVideoRecorder."""
     pytest.importorskip("moviepy")
+    import gymnasium
+
+    # importing rl_zoo3 replaces gymnasium's TimeLimit for the whole process (rl_zoo3/gym_patches.py:
+    # it adds info["TimeLimit.truncated"]); monkeypatch puts Gymnasium's own back after this test
+    for owner in (gymnasium.wrappers, gymnasium.wrappers.common, gymnasium.envs.registration):
+        monkeypatch.setattr(owner, "TimeLimit", getattr(owner, "TimeLimit", None), raising=False)
     utils = pytest.importorskip("rl_zoo3.utils")
 
     env = utils.create_test_env("ServoPneumatic-v0", n_envs=1, hyperparams={}, env_kwargs={"render_mode": "rgb_array"})
