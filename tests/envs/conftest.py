@@ -45,3 +45,15 @@ def make():
     yield _make
     for e in made:
         e.close()
+
+
+def mp4_seconds(folder) -> float:
+    """Playing time of the one mp4 a recorder wrote in ``folder``, as the file says."""
+    from moviepy import VideoFileClip
+
+    (path,) = list(folder.glob("*.mp4"))
+    clip = VideoFileClip(str(path))
+    try:
+        return clip.duration
+    finally:
+        clip.close()

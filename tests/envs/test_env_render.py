@@ -5,6 +5,7 @@ import importlib.util
 import gymnasium as gym
 import numpy as np
 import pytest
+from conftest import mp4_seconds
 
 
 @pytest.mark.parametrize("env_id", ["ServoPneumatic-v0", "ServoPneumaticForce-v0"])
@@ -39,18 +40,6 @@ def test_record_video(tmp_path):
         env.step(np.zeros(2, np.float32))
     env.close()
     assert list(videos.glob("*.mp4"))
-
-
-def mp4_seconds(folder) -> float:
-    """Playing time of the one mp4 a recorder wrote in ``folder``, as the file says."""
-    from moviepy import VideoFileClip
-
-    (path,) = list(folder.glob("*.mp4"))
-    clip = VideoFileClip(str(path))
-    try:
-        return clip.duration
-    finally:
-        clip.close()
 
 
 def test_rgb_array_list_keeps_a_frame_every_k_steps_at_its_fps():

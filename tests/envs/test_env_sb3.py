@@ -5,6 +5,8 @@ import numpy as np
 import pytest
 
 pytest.importorskip("stable_baselines3")
+from conftest import mp4_seconds  # noqa: E402
+
 from pneumatic_gym.envs.sb3 import SB3VecEnv  # noqa: E402
 
 
@@ -99,7 +101,6 @@ def test_vec_video_recorder(tmp_path):
 
 def _record_seconds(vec_env, folder, steps: int) -> float:
     """Length of the mp4 that VecVideoRecorder writes over ``steps`` steps (as rl_zoo3's record_video)."""
-    from moviepy import VideoFileClip
     from stable_baselines3.common.vec_env import VecVideoRecorder
 
     rec = VecVideoRecorder(vec_env, str(folder), record_video_trigger=lambda s: s == 0, video_length=steps)
@@ -107,12 +108,7 @@ def _record_seconds(vec_env, folder, steps: int) -> float:
     for _ in range(steps):
         rec.step(np.zeros((vec_env.num_envs, 2), np.float32))
     rec.close()
-    (path,) = list(folder.glob("*.mp4"))
-    clip = VideoFileClip(str(path))
-    try:
-        return clip.duration
-    finally:
-        clip.close()
+    return mp4_seconds(folder)
 
 
 def test_vec_video_recorder_plays_in_real_time_over_both_vec_envs(tmp_path):
