@@ -196,7 +196,7 @@ class ActuatorParams:
     @classmethod
     def paper(cls) -> ActuatorParams:
         """The calibrated preset reproducing the paper's simulations (see ``provenance()``)."""
-        return cls.from_dict({k: v["value"] for k, v in load_preset("paper").items()})
+        return cls.preset("paper")
 
     @staticmethod
     def provenance(preset: str = "paper") -> dict[str, dict[str, Any]]:
@@ -215,28 +215,72 @@ class ActuatorParams:
         return {f.name: float(getattr(self, f.name)) for f in fields(self)}
 
     @classmethod
-    def from_dict(cls, d: Mapping[str, float]) -> ActuatorParams:
-        """Inverse of :meth:`to_dict`; missing fields take the defaults, unknown ones raise."""
-        unknown = set(d) - set(cls.field_names())
+    def from_dict(cls, d: Mapping[str, Any]) -> ActuatorParams:
+        """Inverse of :meth:`to_dict`: ``{field: value}`` in SI units, validated.
+
+        * Values must be real numbers: a string (``"0.5"``), a bool or ``None`` is a
+          ``TypeError`` naming the field; nothing is converted silently.
+        * Missing fields: the mapping may name the preset it derives from,
+          ``{"preset": "paper", "stroke_m": 0.2}``, and every field it leaves out takes that
+          preset's value. Without ``"preset"``, every field of version 0.1 must be present (a
+          ``ValueError`` lists the missing ones): the class defaults are not the calibrated
+          preset (``stroke_m`` 0.15 against the paper's 0.194), so filling them in would change
+          the plant silently. A missing *option* field (``layout.NP_V1`` onwards) takes its
+          default, which switches the option off, so a mapping written before the option
+          existed keeps its meaning.
+        * Unknown names are a ``TypeError``.
+        """
+        if not isinstance(d, Mapping):
+            raise TypeError(f"expected a mapping {{field: value}}, got {type(d).__name__}")
+        values = dict(d)
+        preset = values.pop(PRESET_KEY, None)
+        unknown = set(values) - set(cls.field_names())
         if unknown:
             raise TypeError(f"unknown ActuatorParams field(s): {sorted(unknown)}")
-        return cls(**{k: float(v) for k, v in d.items()})
+        for name, val in values.items():
+            if isinstance(val, bool) or not isinstance(val, (int, float, np.floating, np.integer)):
+                raise TypeError(f"{name} must be a real number, got {type(val).__name__} {val!r}")
+        if preset is not None:
+            return cls.preset(preset).replace(**values)
+        missing = [n for n in cls.field_names()[: L.NP_V1] if n not in values]
+        if missing:
+            raise ValueError(
+                f"missing ActuatorParams field(s) {missing}: give every field, or name the preset the "
+                f'values derive from, e.g. {{"{PRESET_KEY}": "paper", ...}}, to take the missing ones from it'
+            )
+        return cls(**values)
+
+    @classmethod
+    def preset(cls, name: str) -> ActuatorParams:
+        """A named preset (``data/<name>_preset.json``; ``"paper"`` is :meth:`paper`)."""
+        if not isinstance(name, str) or name not in preset_names():
+            raise ValueError(f"{PRESET_KEY} = {name!r}: unknown preset; valid {list(preset_names())}")
+        return cls(**{k: v["value"] for k, v in load_preset(name).items()})
 
     def save(self, path) -> None:
-        """Write :meth:`to_dict` as JSON to ``path`` (a flat ``{field: value}`` object, SI)."""
+        """Write :meth:`to_dict` as JSON to ``path`` (a flat ``{field: value}`` object, SI, every field)."""
         from .atomic import atomic_write_text
 
         atomic_write_text(path, json.dumps(self.to_dict(), indent=1) + "\n")
 
     @classmethod
     def load(cls, path) -> ActuatorParams:
-        """Read a JSON file written by :meth:`save` (validated like :meth:`from_dict`)."""
+        """Read a JSON object ``{field: value}``, validated by the rules of :meth:`from_dict`.
+
+        A file written by :meth:`save` holds every field and loads as it is. A hand-written
+        file names the preset it derives from (``{"preset": "paper", "stroke_m": 0.2}``) or
+        gives every field; JSON strings and booleans where a number belongs are a
+        ``TypeError`` naming the field (and the file).
+        """
         from pathlib import Path
 
         d = json.loads(Path(path).read_text())
         if not isinstance(d, dict):
             raise ValueError(f"{path}: expected a JSON object {{field: value}}, got {type(d).__name__}")
-        return cls.from_dict(d)
+        try:
+            return cls.from_dict(d)
+        except (TypeError, ValueError) as exc:
+            raise type(exc)(f"{path}: {exc}") from None
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
@@ -288,6 +332,15 @@ cascade's inversion maps C back to a c_d of the same choked flow."""
 assert len(PARAMETER_TABLE) == L.NP, "layout.NP out of step with ActuatorParams"
 
 _SOURCES = ("sourced", "derived", "calibrated", "assumed")
+PRESET_KEY = "preset"
+"""The key of a parameter mapping or file that names the preset its missing fields come from."""
+
+
+def preset_names() -> tuple[str, ...]:
+    """The shipped presets (``data/<name>_preset.json``)."""
+    suffix = "_preset.json"
+    files = resources.files("pneumatic_gym").joinpath("data").iterdir()
+    return tuple(sorted(f.name[: -len(suffix)] for f in files if f.name.endswith(suffix)))
 
 
 def load_preset(name: str) -> dict[str, dict[str, Any]]:

@@ -1,6 +1,7 @@
 """ActuatorParams: validation, immutability, round trips, provenance, packing order."""
 
 import dataclasses
+import json
 import math
 
 import pytest
@@ -103,3 +104,54 @@ def test_every_field_has_si_unit_documented():
 def test_docs_parameter_table_matches_code():
     page = (DOCS / "parameters.md").read_text()
     assert block(page, "params") == parameter_table_markdown(), "regenerate with: python -m tools.doctables"
+
+
+# --- files: ActuatorParams.save / load ------------------------------------------------
+def _write(tmp_path, obj):
+    path = tmp_path / "params.json"
+    path.write_text(json.dumps(obj))
+    return path
+
+
+def test_saved_file_loads_unchanged(tmp_path):
+    p = ActuatorParams.paper().replace(stroke_m=0.2, load_mass_kg=1.5)
+    p.save(tmp_path / "params.json")
+    assert ActuatorParams.load(tmp_path / "params.json") == p
+
+
+def test_file_of_version_0_1_loads_with_the_options_off(tmp_path):
+    """A file saved before the option fields existed holds only the version-0.1 fields."""
+    p = ActuatorParams.paper()
+    old = {k: v for k, v in p.to_dict().items() if k in ActuatorParams.field_names()[: L.NP_V1]}
+    q = ActuatorParams.load(_write(tmp_path, old))
+    assert q == p and q.valve_flow_model == 0.0 and q.tube_model == 0.0
+
+
+def test_missing_fields_are_an_error_naming_them(tmp_path):
+    with pytest.raises(ValueError, match=r"missing ActuatorParams field\(s\) \[.*'stroke_m'.*preset"):
+        ActuatorParams.load(_write(tmp_path, {}))
+    d = ActuatorParams.paper().to_dict()
+    del d["stroke_m"]
+    with pytest.raises(ValueError, match=r"\['stroke_m'\]"):
+        ActuatorParams.from_dict(d)
+
+
+def test_missing_fields_come_from_the_named_preset(tmp_path):
+    paper = ActuatorParams.paper()
+    assert ActuatorParams.load(_write(tmp_path, {"preset": "paper"})) == paper
+    q = ActuatorParams.load(_write(tmp_path, {"preset": "paper", "load_mass_kg": 2.0}))
+    assert q == paper.replace(load_mass_kg=2.0)
+    assert q.stroke_m == paper.stroke_m != ActuatorParams().stroke_m  # the preset's, not the class default
+    with pytest.raises(ValueError, match=r"preset = 'nope': unknown preset; valid \['paper'\]"):
+        ActuatorParams.load(_write(tmp_path, {"preset": "nope"}))
+
+
+@pytest.mark.parametrize("value", ["0.5", True, None, [0.5]])
+def test_non_numbers_are_a_type_error_naming_the_field(tmp_path, value):
+    path = _write(tmp_path, {"preset": "paper", "load_mass_kg": value})
+    with pytest.raises(
+        TypeError, match=rf"params.json: load_mass_kg must be a real number, got {type(value).__name__}"
+    ):
+        ActuatorParams.load(path)
+    with pytest.raises(TypeError, match="load_mass_kg must be a real number"):
+        ActuatorParams.from_dict({**ActuatorParams.paper().to_dict(), "load_mass_kg": value})
