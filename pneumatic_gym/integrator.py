@@ -62,6 +62,12 @@ REFINE_MAX = 32
 # tolerance) with |h J| > REFINE_HJ (a large bristle damping sigma1 makes presliding a
 # ~50 us time constant), the substeps are sized to |h J| <= REFINE_HJ instead.
 REFINE_HJ = 0.3
+# The spool's centring springs are outside the diagonal estimate: explicit (Heun-like) for the
+# spring, which is accurate for h omega_s << 1 and unstable well above 1 (spool_spring_n_per_m
+# = 1e8 N/m at the paper's 10 g spool: h omega_s = 14 at 100 us, a fault). Above
+# SPOOL_BLOCK_HW the spools' (x_s, v_s) blocks join the estimate; below it (the paper's
+# spool: h omega_s = 0.09 at 100 us, 0.9 at 1 ms) nothing changes.
+SPOOL_BLOCK_HW = 1.0
 _NY, _NP, _NH = L.NY, L.NP, L.NHIST  # plain globals: numba sees literals
 _NO_ROW = (0.0,) * L.NHIST  # the history row of an actuator without pipe
 NJ = L.NY + 2  # Jacobian estimate: the diagonal, then d(dv/dt)/dz and d(dz/dt)/dv
@@ -172,12 +178,16 @@ def _healthy(y) -> float:
 
 
 @njit_inline
-def _w_solve(jac, h, src, dst):
+def _w_solve(jac, h, src, dst, spool_w2):
     """dst = (I - gamma h J)^-1 src for the Jacobian estimate J: diagonal, plus the 2x2
-    rod-bristle block (v, z) solved exactly (src and dst may be the same array)."""
+    rod-bristle block (v, z) solved exactly, and with ``spool_w2`` > 0 the spools' 2x2
+    blocks (x_s, v_s) with the spring term d(dv_s/dt)/dx_s = -spool_w2 (src and dst may be
+    the same array)."""
     for k in range(L.NY):
         if k != L.V and k != L.Z:
             dst[k] = src[k] / (1.0 - GAMMA_W * h * jac[k])
+    if spool_w2 > 0.0:
+        _spool_solve(jac, h, src, dst, spool_w2)
     a = 1.0 - GAMMA_W * h * jac[L.V]
     b = -GAMMA_W * h * jac[_JVZ]
     c = -GAMMA_W * h * jac[_JZV]
@@ -194,10 +204,24 @@ def _w_solve(jac, h, src, dst):
 
 
 @njit_inline
+def _spool_solve(jac, h, src, dst, w2):
+    """The spools' rows of :func:`_w_solve` with J = [[0, 1], [-w2, J_vs]] per spool (I - gamma h J
+    has determinant 1 - gamma h J_vs + (gamma h)^2 w2 > 0: no guard needed)."""
+    gh = GAMMA_W * h
+    for ix, iv in ((L.XS1, L.VS1), (L.XS2, L.VS2)):
+        d = 1.0 - gh * jac[iv]
+        det = d + gh * gh * w2
+        fx = src[ix]
+        fv = src[iv]
+        dst[ix] = (d * fx + gh * fv) / det
+        dst[iv] = (fv - gh * w2 * fx) / det
+
+
+@njit_inline
 def _rhs(y, inp, dl, valve_diag):
     """:func:`physics.model.rhs_fast` at the state array y with the step inputs ``inp``
     (see :func:`advance`) and the delayed spool positions dl (tuple)."""
-    pt, cst, gc, i1, i2, f_ext, piped = inp
+    pt, cst, gc, i1, i2, f_ext, piped, _ = inp
     return rhs_fast(to_fixed_tuple(y, _NY), pt, cst, gc, i1, i2, f_ext, dl, piped, valve_diag)
 
 
@@ -218,14 +242,14 @@ def _ros2(y, f0, jac, inp, ring, back_b, h, frac, k1, y1, yn):
     jac at y (both read only); h = frac * h_grid; ring = (hist, head): the stage-2 spool
     delay is ``back_b`` rows before ``head``; k1, y1: work arrays."""
     hist, head = ring
-    _w_solve(jac, h, f0, k1)
+    _w_solve(jac, h, f0, k1, inp[7])
     for k in range(L.NY):
         y1[k] = y[k] + h * k1[k]
     dl = _lookup(hist, head, back_b, y1[L.XS1], y1[L.XS2], frac) if inp[6] else _NO_ROW
     f1, _, _ = _rhs(y1, inp, dl, False)
     for k in range(L.NY):
         y1[k] = f1[k] - 2.0 * k1[k]  # y1 is free now: holds the k2 right-hand side
-    _w_solve(jac, h, y1, y1)
+    _w_solve(jac, h, y1, y1, inp[7])
     for k in range(L.NY):
         yn[k] = y[k] + h * (1.5 * k1[k] + 0.5 * y1[k])
 
@@ -277,6 +301,14 @@ def _refine(y, inp, ring, back, h, half, n, k1, y1, yn):
         if (yn[L.X] < -half < ys[L.X]) or (ys[L.X] < half < yn[L.X]):
             _impact(ys, fs, js, inp, ring, back, h, s0, ds, half, (fm, jm, k1, y1, yn, ym))
         _project_rod(yn, half)
+
+
+@njit_inline
+def spool_spring_w2(prm, h):
+    """omega_s^2 = 2 k_s / M_s [1/s^2] of the spools when h omega_s > SPOOL_BLOCK_HW (the springs
+    then join the Jacobian estimate), else 0."""
+    w2 = 2.0 * prm[L.K_KS] / prm[L.K_MS]
+    return w2 if h * h * w2 > SPOOL_BLOCK_HW * SPOOL_BLOCK_HW else 0.0
 
 
 @njit_inline
@@ -337,7 +369,8 @@ def advance(state, hist, prm, i1, i2, f_ext, h, n_sub, diag):
     e1, e2 = state[L.I_EFF1], state[L.I_EFF2]
     # the right-hand side's inputs, fixed over the call (with the options on, the currents of
     # the last step until the first step sets them: the diagnostics of a zero-length call)
-    inp = (pt, cst, gc) + ((e1, e2) if dyn else (i1, i2)) + (f_ext, piped)
+    spool_w2 = spool_spring_w2(prm, h)
+    inp = (pt, cst, gc) + ((e1, e2) if dyn else (i1, i2)) + (f_ext, piped, spool_w2)
     back = tau / h  # steps between a stage time and its delayed time
     half = 0.5 * prm[L.K_STROKE]
     atol_z = REFINE_ZTOL * prm[L.K_FS] / prm[L.K_SIGMA0]
@@ -353,7 +386,7 @@ def advance(state, hist, prm, i1, i2, f_ext, h, n_sub, diag):
         hist[head, L.H_XS2] = y[L.XS2]
         if dyn:
             c1, c2, e1, e2 = _currents(c1, c2, e1, e2, i1, i2, lagged, e_half, e_full, half_w)
-            inp = (pt, cst, gc, e1, e2, f_ext, piped)
+            inp = (pt, cst, gc, e1, e2, f_ext, piped, spool_w2)
         _emit_waves(hist, head, back, y, inp, line)
         # stage 1 and the ROS2 update written out here, not called: no array
         # arguments in the hot loop, hence no reference counting (see module doc)
@@ -363,14 +396,14 @@ def advance(state, hist, prm, i1, i2, f_ext, h, n_sub, diag):
             f0[k] = d[k]
         for k in range(NJ):
             jac[k] = jc[k]
-        _w_solve(jac, h, f0, k1)
+        _w_solve(jac, h, f0, k1, spool_w2)
         for k in range(L.NY):
             y1[k] = y[k] + h * k1[k]
         dl = _lookup(hist, head, back - 1.0, y1[L.XS1], y1[L.XS2], 1.0) if piped else _NO_ROW
         f1, _, _ = _rhs(y1, inp, dl, False)
         for k in range(L.NY):
             y1[k] = f1[k] - 2.0 * k1[k]  # y1 is free now: holds the k2 right-hand side
-        _w_solve(jac, h, y1, y1)
+        _w_solve(jac, h, y1, y1, spool_w2)
         for k in range(L.NY):
             yn[k] = y[k] + h * (1.5 * k1[k] + 0.5 * y1[k])
         x0 = y[L.X]

@@ -3,7 +3,9 @@
 Every field carries its unit, its valid range and a one-line meaning in ``PARAMETER_TABLE``
 (a test ties the table of docs/parameters.md to it). Every edge of every range simulates the paper's runs
 without a numerical fault (tests/test_range_edges.py); edges that could not were pulled in:
-bore <= 0.3 m, dead volumes >= 1e-8 m^3, F_c >= 0.05 N, laminar_pressure_ratio <= 0.9999.
+bore <= 0.3 m, dead volumes >= 1e-8 m^3, F_c >= 0.05 N, laminar_pressure_ratio <= 0.9999,
+p_atm >= 1e4 Pa (below about 1 kPa the resistive pipe passes no flow into a chamber at p_atm:
+its attenuation falls to 0 with the gas density, so a valve that opens fills nothing).
 :meth:`ActuatorParams.paper` loads the calibrated preset from ``data/paper_preset.json``, where every value records whether it is *sourced*
 (datasheet, paper or physics), *derived* (follows from the paper's results) or
 *calibrated* (fitted by ``studies/calibrate.py`` inside the ranges of docs/model.md#parameter-ranges).
@@ -51,13 +53,13 @@ class ActuatorParams:
     gas_constant_j_per_kg_k: float = _f(287.05, "J/(kg K)", 0.0, _INF, "specific gas constant R of air", True)
     heat_capacity_ratio: float = _f(1.4, "-", 1.0, 2.0, "ratio of specific heats gamma", True)
     air_viscosity_pa_s: float = _f(1.81e-5, "Pa s", 0.0, 1e-3, "dynamic viscosity of air mu", True)
-    ambient_pressure_pa: float = _f(101325.0, "Pa", 0.0, 1e6, "ambient (exhaust) pressure p_atm", True)
+    ambient_pressure_pa: float = _f(101325.0, "Pa", 1e4, 1e6, "ambient (exhaust) pressure p_atm")
     ambient_temperature_k: float = _f(293.15, "K", 150.0, 500.0, "ambient and wall temperature T_a")
-    supply_pressure_pa: float = _f(701325.0, "Pa", 0.0, 5e6, "absolute supply pressure p_sup", True)
+    supply_pressure_pa: float = _f(701325.0, "Pa", 1e4, 5e6, "absolute supply pressure p_sup (> p_atm)", True)
     supply_temperature_k: float = _f(293.15, "K", 150.0, 500.0, "supply air temperature T_sup")
     # cylinder
     bore_diameter_m: float = _f(0.010, "m", 0.0, 0.3, "piston (bore) diameter D", True)
-    rod_diameter_m: float = _f(0.004, "m", 0.0, 1.0, "rod diameter d (< D)", True)
+    rod_diameter_m: float = _f(0.004, "m", 0.0, 0.25, "rod diameter d (< D)", True)
     stroke_m: float = _f(0.15, "m", 0.0, 10.0, "stroke L_r; x runs from -L_r/2 to +L_r/2", True)
     dead_volume_1_m3: float = _f(1e-6, "m^3", 1e-8, 1e-2, "dead volume of chamber 1 at x = -L_r/2")
     dead_volume_2_m3: float = _f(1e-6, "m^3", 1e-8, 1e-2, "dead volume of chamber 2 at x = +L_r/2")
@@ -74,7 +76,7 @@ class ActuatorParams:
     bristle_damping_n_s_per_m: float = _f(100.0, "N s/m", 0.0, 1e6, "LuGre sigma_1")
     viscous_friction_n_s_per_m: float = _f(5.0, "N s/m", 0.0, 1e6, "LuGre sigma_2")
     coulomb_friction_n: float = _f(1.0, "N", 0.05, 1e5, "Coulomb friction F_c")
-    static_friction_n: float = _f(1.3, "N", 0.0, 1e5, "static (breakaway) friction F_s >= F_c", True)
+    static_friction_n: float = _f(1.3, "N", 0.05, 1e5, "static (breakaway) friction F_s >= F_c")
     stribeck_velocity_m_per_s: float = _f(0.01, "m/s", 0.0, 10.0, "Stribeck velocity v_s", True)
     # leakage
     leak_discharge_coeff: float = _f(1.0, "-", 0.0, 1.0, "discharge coefficient c_dl of both seals")

@@ -26,6 +26,21 @@ def test_spool_settles_at_force_balance(params):
     assert tr.xs2[-1] == pytest.approx(-ks * 0.1 / (2 * k), rel=1e-6)
 
 
+def test_stiff_spool_settles_at_force_balance_and_keeps_the_valve_shut():
+    """k_s = 1e8 N/m (the range's edge; h omega_s = 14 at the default step, where an explicit
+    spring diverges): the spool settles at K_sol i / (2 k_s) = 47 nm, inside the overlap
+    p_w - R_h = 0.1 mm, so no air flows and the balanced rod stays put, without a fault."""
+    p = pg.ActuatorParams.paper().replace(spool_spring_n_per_m=1e8)
+    for x0 in (0.0, -0.5 * p.stroke_m):
+        tr = pg.simulate(p, 0.05, (0.5, -0.5), x0_m=x0, on_fault="raise")
+        ks = p.solenoid_gain_n_per_a
+        assert tr.xs1[-1] == pytest.approx(ks * 0.5 / (2 * 1e8), rel=1e-6)
+        assert tr.xs2[-1] == pytest.approx(-ks * 0.5 / (2 * 1e8), rel=1e-6)
+        assert np.all(np.abs(tr.xs1) < p.spool_half_width_m - p.port_radius_m)
+        assert np.all(tr.mdot_valve1 == 0.0) and np.all(tr.mdot_valve2 == 0.0)
+        assert np.max(np.abs(tr.x - x0)) < 1e-9
+
+
 def _p_v_gamma_drift(p, dt):
     tr = pg.simulate(p, 0.1, (0.0, 0.0), f_ext_n=lambda t: 30.0 if t < 0.03 else -10.0, dt_s=dt)
     assert np.ptp(tr.x) > 0.01  # the piston really moved

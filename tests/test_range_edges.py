@@ -1,6 +1,7 @@
-"""No silent faults: simulate() reports an integration fault, and every edge of every
-documented parameter range (one field at a time, and pairs at random, from the ``paper``
-preset) either simulates the paper's runs cleanly or is refused with a ValueError."""
+"""No silent faults: simulate() reports an integration fault; every edge of every documented
+parameter range (one field at a time, from the ``paper`` preset, partners moved where a
+cross-field rule needs it) is accepted and simulates the paper's runs cleanly; pairs of edges
+at random either do or are refused by a cross-field rule with a ValueError."""
 
 import math
 import warnings
@@ -24,19 +25,54 @@ def edges(name):
     return lo, hi
 
 
+def with_partners(changes):
+    """``changes`` plus the moves of partner fields that a cross-field rule needs for them to be
+    valid (rod < bore, F_s >= F_c, p_sup > p_atm, land >= port radius, |offset| <= travel)."""
+    c = dict(changes)
+    get = lambda name: c.get(name, getattr(PAPER, name))  # noqa: E731
+    if get("rod_diameter_m") >= get("bore_diameter_m"):
+        if "rod_diameter_m" in changes:
+            c.setdefault("bore_diameter_m", min(2.5 * get("rod_diameter_m"), PARAMETER_TABLE["bore_diameter_m"].hi))
+        else:
+            c.setdefault("rod_diameter_m", get("bore_diameter_m") / 2.5)
+    if get("static_friction_n") < get("coulomb_friction_n"):
+        key = "coulomb_friction_n" if "static_friction_n" in changes else "static_friction_n"
+        c.setdefault(key, get("static_friction_n" if key == "coulomb_friction_n" else "coulomb_friction_n"))
+    if get("supply_pressure_pa") <= get("ambient_pressure_pa"):
+        if "supply_pressure_pa" in changes:
+            c.setdefault("ambient_pressure_pa", PARAMETER_TABLE["ambient_pressure_pa"].lo)
+        else:
+            c.setdefault(
+                "supply_pressure_pa", min(7.0 * get("ambient_pressure_pa"), PARAMETER_TABLE["supply_pressure_pa"].hi)
+            )
+    if get("spool_half_width_m") < get("port_radius_m"):
+        key = "spool_half_width_m" if "port_radius_m" in changes else "port_radius_m"
+        c.setdefault(key, get("port_radius_m" if key == "spool_half_width_m" else "spool_half_width_m"))
+    if abs(get("spool_offset_m")) > get("spool_travel_m"):
+        c.setdefault("spool_travel_m", abs(get("spool_offset_m")))
+    return c
+
+
+def simulates_cleanly(params, keys=tuple(RUNS)):
+    """Every paper run ``keys`` (built for ``params``: the start stops follow the stroke) without a fault."""
+    runs = paper_scenarios(params)
+    for key in keys:
+        try:
+            simulate(**runs[key], on_fault="raise")
+        except SimulationFault as exc:
+            pytest.fail(f"{params_diff(params)} faults in run {key}: {exc}")
+
+
+def params_diff(params):
+    return {k: v for k, v in params.to_dict().items() if v != getattr(PAPER, k)}
+
+
 def simulates_cleanly_or_is_refused(changes, keys=tuple(RUNS)):
     try:
         params = PAPER.replace(**changes)
     except ValueError:
         return  # a cross-field rule refuses the combination: an error, not a silent fault
-    for key in keys:
-        kw = {**RUNS[key], "params": params}
-        try:
-            simulate(**kw, on_fault="raise")
-        except SimulationFault as exc:
-            pytest.fail(f"{changes} faults in run {key}: {exc}")
-        except ValueError:
-            return  # e.g. the run's start position lies outside a tiny stroke: refused, not silent
+    simulates_cleanly(params, keys)
 
 
 def test_a_fault_warns_with_code_and_time_or_raises():
@@ -57,9 +93,12 @@ def test_a_fault_warns_with_code_and_time_or_raises():
 
 
 @pytest.mark.parametrize("name", list(PARAMETER_TABLE))
-def test_every_range_edge_simulates_cleanly_or_is_refused(name):
+def test_every_range_edge_is_accepted_and_simulates_cleanly(name):
+    """Each documented edge is valid (with the partners its cross-field rules need moved along)
+    and runs all the paper's simulations without a fault: no edge is refused by another field's
+    check (p_atm at its lower edge once was, by the initial pressure's), none faults (k_s = 1e8 N/m did)."""
     for v in edges(name):
-        simulates_cleanly_or_is_refused({name: v})
+        simulates_cleanly(PAPER.replace(**with_partners({name: v})))
 
 
 def test_the_edges_reported_in_issue_11_are_excluded_or_clean():
@@ -75,4 +114,4 @@ NAMES = sorted(PARAMETER_TABLE)
 @settings(max_examples=15, deadline=None, derandomize=True)
 @given(st.sampled_from(NAMES), st.sampled_from(NAMES), st.booleans(), st.booleans())
 def test_pairs_of_range_edges(a, b, a_hi, b_hi):
-    simulates_cleanly_or_is_refused({a: edges(a)[a_hi], b: edges(b)[b_hi]}, keys=("a", "c", "j", "l"))
+    simulates_cleanly_or_is_refused(with_partners({a: edges(a)[a_hi], b: edges(b)[b_hi]}), keys=("a", "c", "j", "l"))
