@@ -63,11 +63,12 @@ REFINE_MAX = 32
 # ~50 us time constant), the substeps are sized to |h J| <= REFINE_HJ instead.
 REFINE_HJ = 0.3
 # The spool's centring springs are outside the diagonal estimate: explicit (Heun-like) for the
-# spring, which is accurate for h omega_s << 1 and unstable well above 1 (spool_spring_n_per_m
-# = 1e8 N/m at the paper's 10 g spool: h omega_s = 14 at 100 us, a fault). Above
-# SPOOL_BLOCK_HW the spools' (x_s, v_s) blocks join the estimate; below it (the paper's
-# spool: h omega_s = 0.09 at 100 us, 0.9 at 1 ms) nothing changes.
-SPOOL_BLOCK_HW = 1.0
+# spring, which is accurate for h omega_s << 1 and unstable above about 1 (Heun's growth per
+# step is (h omega_s)^4 / 8 against the spool damping's decay; spool_spring_n_per_m = 1e8 N/m
+# at the paper's 10 g spool: h omega_s = 14 at 100 us, a fault). Above SPOOL_BLOCK_HW the
+# spools' (x_s, v_s) blocks join the estimate; below it (the paper's spool: h omega_s = 0.09
+# at 100 us, 0.45 at 0.5 ms) nothing changes.
+SPOOL_BLOCK_HW = 0.5
 _NY, _NP, _NH = L.NY, L.NP, L.NHIST  # plain globals: numba sees literals
 _NO_ROW = (0.0,) * L.NHIST  # the history row of an actuator without pipe
 NJ = L.NY + 2  # Jacobian estimate: the diagonal, then d(dv/dt)/dz and d(dz/dt)/dv
@@ -268,13 +269,14 @@ def _error_ratio(y, yn, k1, h, atol_z) -> float:
 
 
 @njit_inline
-def _substeps(y, yn, k1, f0, jac, h, atol_z) -> int:
-    """How many substeps the grid step needs (1: none); see REFINE_*."""
-    n = int(math.ceil(math.sqrt(_error_ratio(y, yn, k1, h, atol_z))))
-    if abs(h * f0[L.V]) > REFINE_ATOL_V:
-        n = max(n, int(math.ceil(abs(h * jac[L.V]) / REFINE_HJ)))
-    if abs(h * f0[L.Z]) > atol_z:
-        n = max(n, int(math.ceil(abs(h * jac[L.Z]) / REFINE_HJ)))
+def _substeps(y, yn, k1, f0, jac, h, atol_z, scale) -> int:
+    """How many substeps the grid step needs (1: none); see REFINE_*. ``scale`` (1 = the
+    tolerances above) is the :func:`advance` argument ``refine_scale``."""
+    n = int(math.ceil(scale * math.sqrt(_error_ratio(y, yn, k1, h, atol_z))))
+    if scale * abs(h * f0[L.V]) > REFINE_ATOL_V:
+        n = max(n, int(math.ceil(scale * abs(h * jac[L.V]) / REFINE_HJ)))
+    if scale * abs(h * f0[L.Z]) > atol_z:
+        n = max(n, int(math.ceil(scale * abs(h * jac[L.Z]) / REFINE_HJ)))
     return min(max(n, 1), REFINE_MAX)
 
 
@@ -340,10 +342,17 @@ def _currents(c1, c2, e1, e2, i1, i2, lagged, e_half, e_full, half_w):
 
 
 @njit
-def advance(state, hist, prm, i1, i2, f_ext, h, n_sub, diag):
+def advance(state, hist, prm, i1, i2, f_ext, h, n_sub, diag, refine_scale=1.0):
     """Advance one actuator by n_sub steps of h [s] with constant currents i1, i2 [A] and
     external force f_ext [N]; updates state[NS] and hist[H, NHIST] in place and writes
     diag[ND] at the final state. A faulted state is left untouched.
+
+    ``refine_scale`` s (default 1) multiplies the local refinement's step counts: a grid
+    step of h that the REFINE_* rules would split into n substeps at step s h is split into
+    about n (s > 1: the estimate scales with h^2, the stiff rule with h). The accuracy guard's
+    check run (:mod:`pneumatic_gym.accuracy`) takes h / 4 with s = 4, so every substep of it,
+    refined or not, is a quarter of the main run's: a true step division, which a plain h / 4 is
+    not where the refinement sets the substep (its count falls with the step).
 
     A step in which the rod reaches a stop is redone as two partial steps that meet exactly
     at the impact, so the impact time is not rounded to the step (a first-order error).
@@ -369,7 +378,7 @@ def advance(state, hist, prm, i1, i2, f_ext, h, n_sub, diag):
     e1, e2 = state[L.I_EFF1], state[L.I_EFF2]
     # the right-hand side's inputs, fixed over the call (with the options on, the currents of
     # the last step until the first step sets them: the diagnostics of a zero-length call)
-    spool_w2 = spool_spring_w2(prm, h)
+    spool_w2 = spool_spring_w2(prm, h * refine_scale)  # a check run (refine_scale > 1) decides as its main run
     inp = (pt, cst, gc) + ((e1, e2) if dyn else (i1, i2)) + (f_ext, piped, spool_w2)
     back = tau / h  # steps between a stage time and its delayed time
     half = 0.5 * prm[L.K_STROKE]
@@ -408,7 +417,7 @@ def advance(state, hist, prm, i1, i2, f_ext, h, n_sub, diag):
             yn[k] = y[k] + h * (1.5 * k1[k] + 0.5 * y1[k])
         x0 = y[L.X]
         x1 = yn[L.X]
-        n_ref = _substeps(y, yn, k1, f0, jac, h, atol_z)
+        n_ref = _substeps(y, yn, k1, f0, jac, h, atol_z, refine_scale)
         if n_ref > 1:
             _refine(y, inp, (hist, head), back, h, half, n_ref, k1, y1, yn)
         elif (x1 < -half < x0) or (x0 < half < x1):
@@ -463,6 +472,22 @@ def _impact(y, f0, jac, inp, ring, back, h, s0, ds, half, work):
     else:
         for k in range(L.NY):
             yn[k] = ym[k]
+
+
+@njit
+def advance_samples(state, hist, prm, inputs, h, n_sub, refine_scale, out):
+    """:func:`advance` over a table of sample inputs in one call (the accuracy guard's check
+    run): inputs[k] = (i1, i2, f_ext) held over sample k of n_sub steps; writes
+    out[k] = (x, p1, p2, fault) at the start of sample k."""
+    diag = np.empty(L.ND)
+    n = inputs.shape[0]
+    for k in range(n):
+        out[k, 0] = state[L.X]
+        out[k, 1] = state[L.P1]
+        out[k, 2] = state[L.P2]
+        out[k, 3] = state[L.FAULT]
+        if k + 1 < n:
+            advance(state, hist, prm, inputs[k, 0], inputs[k, 1], inputs[k, 2], h, n_sub, diag, refine_scale)
 
 
 @njit
