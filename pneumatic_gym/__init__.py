@@ -7,6 +7,7 @@ and the Gymnasium ids
 ``ServoPneumatic-v0`` and ``ServoPneumaticForce-v0`` registered on import.
 """
 
+from .accuracy import AccuracyError, AccuracyWarning
 from .params import PARAMETER_TABLE, ActuatorParams
 from .physics.orifice import iso6358_from_orifice, orifice_from_iso6358
 from .scenarios import paper_scenarios
@@ -20,6 +21,8 @@ __all__ = [
     "Trajectory",
     "SimulationFault",
     "SimulationFaultWarning",
+    "AccuracyWarning",
+    "AccuracyError",
     "paper_scenarios",
     "DEFAULT_DT_S",
     "warmup",

@@ -6,12 +6,15 @@ import math
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, fields
+from functools import lru_cache
 
 import numpy as np
 
 from . import layout as L
-from .integrator import DEFAULT_DT_S, advance
+from .accuracy import CHECK_DIVISOR, ON_INACCURATE, AccuracyError, AccuracyReport, AccuracyWarning, assess
+from .integrator import DEFAULT_DT_S, advance, advance_samples
 from .params import ActuatorParams
+from .scenarios import paper_scenarios
 from .state import check_range, empty_history, initial_state
 
 Currents = tuple | Callable[[float], tuple]
@@ -88,6 +91,25 @@ def _report_fault(rows: np.ndarray, sample_dt_s: float, on_fault: str) -> None:
     warnings.warn(SimulationFaultWarning(msg, code, k * sample_dt_s), stacklevel=3)
 
 
+def _check_run(params, state0, prm, dt, n_sub, inputs, rows, sample_dt_s, accuracy) -> None:
+    """The accuracy guard: the same inputs again at dt / CHECK_DIVISOR, every substep divided
+    alike (``refine_scale``), in one compiled call; warns or raises per ``accuracy``."""
+    h = dt / CHECK_DIVISOR
+    out = np.empty((len(inputs), 4))
+    hist = empty_history(params, h)
+    advance_samples(state0, hist, prm, inputs, h, CHECK_DIVISOR * n_sub, float(CHECK_DIVISOR), out)
+    faulted = np.flatnonzero(out[:, 3] != 0.0)
+    t = np.arange(len(rows)) * sample_dt_s
+    main = rows[:, [L.X, L.P1, L.P2, L.Z]]
+    check = np.column_stack([out[:, :3], main[:, 3]])
+    rep = assess(params, dt, sample_dt_s, t, main, check, int(faulted[0]) if len(faulted) else None)
+    if not rep.inaccurate:
+        return
+    if accuracy == "raise":
+        raise AccuracyError(rep.message(), rep)
+    warnings.warn(AccuracyWarning(rep.message(), rep), stacklevel=3)
+
+
 def _as_currents(currents_a: Currents) -> Callable[[float], tuple]:
     if callable(currents_a):
         return currents_a
@@ -109,6 +131,7 @@ def simulate(
     dt_s: float | None = None,
     sample_dt_s: float = 1e-4,
     on_fault: str = "warn",
+    accuracy: str = "warn",
 ) -> Trajectory:
     """Simulate the actuator open loop from rest.
 
@@ -120,9 +143,18 @@ def simulate(
     ``Trajectory.fault`` holds a ``layout.FAULT_*`` code): "warn" (default) issues a
     :class:`SimulationFaultWarning` naming the code and the time, "raise" raises
     :class:`SimulationFault`, "ignore" only sets ``fault`` (for searches that score faults).
+    accuracy: the accuracy guard (:mod:`pneumatic_gym.accuracy`): a check run at dt_s / 4 beside
+    this one estimates its error; above 1 mm in x or 1 % p_sup in p1, p2 (or off the LuGre
+    bristle bound) "warn" (default) issues an :class:`~pneumatic_gym.accuracy.AccuracyWarning`
+    naming the estimate, the fast parameters and an adequate step, "raise" raises
+    :class:`~pneumatic_gym.accuracy.AccuracyError`, "ignore" skips the check run (which
+    takes about 2/3 of the wall time; docs/performance.md). The returned numbers are the same
+    in every case.
     """
     if on_fault not in ON_FAULT:
         raise ValueError(f"on_fault = {on_fault!r}: choose from {ON_FAULT}")
+    if accuracy not in ON_INACCURATE:
+        raise ValueError(f"accuracy = {accuracy!r}: choose from {ON_INACCURATE}")
     if not isinstance(params, ActuatorParams):
         raise TypeError(f"params must be ActuatorParams, got {type(params).__name__}")
     dt = DEFAULT_DT_S if dt_s is None else dt_s
@@ -142,6 +174,7 @@ def simulate(
     dg = np.zeros((n, L.ND))
     inputs = np.zeros((n, 3))
     diag = np.zeros(L.ND)
+    state0 = state.copy()
     # diagnostics of the initial state: a zero-length advance evaluates them
     i1, i2 = cur(0.0)
     advance(state, hist, prm, float(i1), float(i2), float(force(0.0)), dt, 0, diag)
@@ -155,6 +188,8 @@ def simulate(
         if k + 1 < n:
             advance(state, hist, prm, float(i1), float(i2), f, dt, n_sub, diag)
     _report_fault(rows, sample_dt_s, on_fault)
+    if accuracy != "ignore" and rows[-1, L.FAULT] == 0.0:
+        _check_run(params, state0, prm, dt, n_sub, inputs, rows, sample_dt_s, accuracy)
     return Trajectory(
         t=np.arange(n) * sample_dt_s,
         x=rows[:, L.X],
@@ -184,3 +219,45 @@ def simulate(
         f_ext=inputs[:, 2],
         fault=float(state[L.FAULT]),
     )
+
+
+CHECK_STEP_RUNS = ("a", "c", "h", "l")
+"""The paper's runs :func:`check_step` probes: both strokes from a stop, the 250 N hit from rest
+and from the pressurized state (valve transients, impacts at the stops, compression)."""
+
+
+@lru_cache(maxsize=64)
+def _check_step_cached(packed: bytes, dt_s: float, duration_s: float) -> AccuracyReport:
+    params = ActuatorParams(**dict(zip(ActuatorParams.field_names(), np.frombuffer(packed).tolist())))
+    sample = dt_s * max(1, round(1e-3 / dt_s))  # 1 ms samples, like an env's control interval
+    runs = paper_scenarios(params)
+    worst: AccuracyReport | None = None
+    for key in CHECK_STEP_RUNS:
+        kw = {**runs[key], "duration_s": duration_s}
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            simulate(**kw, dt_s=dt_s, sample_dt_s=sample, on_fault="ignore")
+        for w in caught:
+            rep = getattr(w.message, "report", None)
+            if rep is not None and (worst is None or rep.adequate_dt_s < worst.adequate_dt_s):
+                worst = rep
+    return worst if worst is not None else AccuracyReport(dt_s, 0.0, 0.0, 0.0, 0.0, dt_s)
+
+
+def check_step(params: ActuatorParams, dt_s: float, *, on_inaccurate: str = "warn", duration_s: float = 0.15):
+    """Is ``dt_s`` adequate for ``params``? For callers that integrate with :func:`advance` and
+    have no check run of their own (the envs): runs the paper's simulations ``CHECK_STEP_RUNS``
+    for ``duration_s`` with the accuracy guard and returns the worst
+    :class:`~pneumatic_gym.accuracy.AccuracyReport` (``report.inaccurate``), warning
+    (``on_inaccurate="warn"``), raising (``"raise"``) or neither (``"ignore"``) when it finds the
+    step too large. Cached per (parameters, step): a few tens of ms the first time, then free."""
+    if on_inaccurate not in ON_INACCURATE:
+        raise ValueError(f"on_inaccurate = {on_inaccurate!r}: choose from {ON_INACCURATE}")
+    check_range("dt_s", dt_s, 1e-9, 1e-3, "s")
+    rep = _check_step_cached(params.pack().tobytes(), float(dt_s), float(duration_s))
+    if rep.inaccurate and on_inaccurate != "ignore":
+        msg = rep.message("check_step()")
+        if on_inaccurate == "raise":
+            raise AccuracyError(msg, rep)
+        warnings.warn(AccuracyWarning(msg, rep), stacklevel=2)
+    return rep
