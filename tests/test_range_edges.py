@@ -1,6 +1,7 @@
-"""No silent faults: simulate() reports an integration fault, and every edge of every
-documented parameter range (one field at a time, and pairs at random, from the ``paper``
-preset) either simulates the paper's runs cleanly or is refused with a ValueError."""
+"""No silent faults: simulate() reports an integration fault; every edge of every documented
+parameter range (one field at a time, from the ``paper`` preset, partners moved where a
+cross-field rule needs it) is accepted and simulates the paper's runs cleanly; pairs of edges
+at random either do or are refused by a cross-field rule with a ValueError."""
 
 import math
 import warnings
@@ -8,20 +9,27 @@ import warnings
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from param_edges import PAPER, edges, with_partners
 
-from pneumatic_gym import PARAMETER_TABLE, ActuatorParams, SimulationFault, SimulationFaultWarning, simulate
+from pneumatic_gym import PARAMETER_TABLE, SimulationFault, SimulationFaultWarning, simulate
 from pneumatic_gym.paper_runs import paper_scenarios
 
-PAPER = ActuatorParams.paper()
 RUNS = paper_scenarios()
 
 
-def edges(name):
-    """The two edges of a field's range; an open lower bound is approached to 1e-6 of the preset value."""
-    s = PARAMETER_TABLE[name]
-    lo = s.lo + max(abs(getattr(PAPER, name)) * 1e-6, 1e-12) if s.lo_open else s.lo
-    hi = s.hi if math.isfinite(s.hi) else 1e6 * abs(getattr(PAPER, name))
-    return lo, hi
+def simulates_cleanly(params, keys=tuple(RUNS)):
+    """Every paper run ``keys`` (built for ``params``: the start stops follow the stroke) without a fault."""
+    runs = paper_scenarios(params)
+    for key in keys:
+        try:
+            # faults only here; the accuracy at the edges is tests/test_accuracy_guard.py's
+            simulate(**runs[key], on_fault="raise", accuracy="ignore")
+        except SimulationFault as exc:
+            pytest.fail(f"{params_diff(params)} faults in run {key}: {exc}")
+
+
+def params_diff(params):
+    return {k: v for k, v in params.to_dict().items() if v != getattr(PAPER, k)}
 
 
 def simulates_cleanly_or_is_refused(changes, keys=tuple(RUNS)):
@@ -29,14 +37,7 @@ def simulates_cleanly_or_is_refused(changes, keys=tuple(RUNS)):
         params = PAPER.replace(**changes)
     except ValueError:
         return  # a cross-field rule refuses the combination: an error, not a silent fault
-    for key in keys:
-        kw = {**RUNS[key], "params": params}
-        try:
-            simulate(**kw, on_fault="raise")
-        except SimulationFault as exc:
-            pytest.fail(f"{changes} faults in run {key}: {exc}")
-        except ValueError:
-            return  # e.g. the run's start position lies outside a tiny stroke: refused, not silent
+    simulates_cleanly(params, keys)
 
 
 def test_a_fault_warns_with_code_and_time_or_raises():
@@ -57,9 +58,12 @@ def test_a_fault_warns_with_code_and_time_or_raises():
 
 
 @pytest.mark.parametrize("name", list(PARAMETER_TABLE))
-def test_every_range_edge_simulates_cleanly_or_is_refused(name):
+def test_every_range_edge_is_accepted_and_simulates_cleanly(name):
+    """Each documented edge is valid (with the partners its cross-field rules need moved along)
+    and runs all the paper's simulations without a fault: no edge is refused by another field's
+    check (p_atm at its lower edge once was, by the initial pressure's), none faults (k_s = 1e8 N/m did)."""
     for v in edges(name):
-        simulates_cleanly_or_is_refused({name: v})
+        simulates_cleanly(PAPER.replace(**with_partners({name: v})))
 
 
 def test_the_edges_reported_in_issue_11_are_excluded_or_clean():
@@ -75,4 +79,4 @@ NAMES = sorted(PARAMETER_TABLE)
 @settings(max_examples=15, deadline=None, derandomize=True)
 @given(st.sampled_from(NAMES), st.sampled_from(NAMES), st.booleans(), st.booleans())
 def test_pairs_of_range_edges(a, b, a_hi, b_hi):
-    simulates_cleanly_or_is_refused({a: edges(a)[a_hi], b: edges(b)[b_hi]}, keys=("a", "c", "j", "l"))
+    simulates_cleanly_or_is_refused(with_partners({a: edges(a)[a_hi], b: edges(b)[b_hi]}), keys=("a", "c", "j", "l"))
