@@ -27,12 +27,11 @@ scikit-sundae is not a project dependency; run it from a side environment:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import json
 import os
 import time
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -202,7 +201,7 @@ class Args:
     reps: int = 3
     """repeats of each timing (the best counts)"""
     out: str = "results/bench"
-    """output folder of the JSON record"
+    """output folder of the JSON record"""
 
 
 def main(argv: list[str] | None = None) -> int:
