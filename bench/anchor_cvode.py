@@ -20,9 +20,9 @@ ours; that run and ours are then timed in the same process, interleaved, best of
 
 scikit-sundae is not a project dependency; run it from a side environment:
 
-    python3 -m venv /work/sidevenv && /work/sidevenv/bin/pip install numpy numba scipy gymnasium scikit-sundae
-    /work/sidevenv/bin/pip install -e . --no-deps
-    /work/sidevenv/bin/python -m bench.anchor_cvode [--reps 3]
+    python3 -m venv .anchor-venv && .anchor-venv/bin/pip install numpy numba scipy gymnasium scikit-sundae
+    .anchor-venv/bin/pip install -e . --no-deps
+    .anchor-venv/bin/python -m bench.anchor_cvode [--reps 3]
 """
 
 from __future__ import annotations

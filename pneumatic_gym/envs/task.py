@@ -298,8 +298,15 @@ class TaskSpec:
 
 
 def make_spec(**kwargs) -> TaskSpec:
-    """The env kwargs -> :class:`TaskSpec` (unknown names raise ``TypeError``)."""
-    return TaskSpec(**kwargs)
+    """The env kwargs -> :class:`TaskSpec` (unknown names raise ``TypeError``). Warns
+    (:class:`~pneumatic_gym.AccuracyWarning`) when ``sim_dt_s`` is too large for the nominal plant,
+    by :func:`pneumatic_gym.simulate.check_step` (cached per plant and step, so once per process for
+    the default; the per-episode draws of the randomization are not checked)."""
+    from ..simulate import check_step
+
+    spec = TaskSpec(**kwargs)
+    check_step(spec.nominal, spec.sim_dt_s)
+    return spec
 
 
 def _from_json(cls, value):

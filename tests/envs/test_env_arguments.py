@@ -111,3 +111,21 @@ def test_vector_env_arguments_are_type_checked():
     ):
         with pytest.raises(ValueError, match=name):
             gym.make_vec("ServoPneumatic-v0", num_envs=2, **kw)
+
+
+def test_a_step_too_large_for_the_nominal_plant_warns_at_construction():
+    """The issue's case (stiff, heavily damped bristles at their range edges, a 1e-8 m^3 dead volume,
+    5 MPa supply; simulate() there ends 36 mm off) at the default 100 us step: the env
+    must say so when it is built; the paper preset at the default step stays silent."""
+    import warnings
+
+    from pneumatic_gym import AccuracyWarning, ActuatorParams
+
+    stiff = ActuatorParams.paper().replace(
+        bristle_stiffness_n_per_m=1e9, bristle_damping_n_s_per_m=1e6, dead_volume_1_m3=1e-8, supply_pressure_pa=5e6
+    )
+    with pytest.warns(AccuracyWarning, match="sim_dt|dt_s|step"):
+        gym.make("ServoPneumatic-v0", nominal_params=stiff, randomize=False).close()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", AccuracyWarning)
+        gym.make("ServoPneumatic-v0").close()
