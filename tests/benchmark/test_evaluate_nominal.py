@@ -106,7 +106,7 @@ def test_bad_nominal_params_get_clear_errors(tmp_path):
     (tmp_path / "bad.json").write_text('{"coulomb_friction": 1.0}')
     with pytest.raises(SystemExit, match=r"bad.json'.*unknown ActuatorParams field\(s\): \['coulomb_friction'\]"):
         evaluate.main(["--agents", "pid", "--nominal-params", str(tmp_path / "bad.json")] + SMALL)
-    (tmp_path / "neg.json").write_text('{"load_mass_kg": -1.0}')
+    (tmp_path / "neg.json").write_text('{"preset": "paper", "load_mass_kg": -1.0}')  # a partial file names its preset
     with pytest.raises(SystemExit, match=r"neg.json'.*load_mass_kg"):
         evaluate.main(["--agents", "pid", "--nominal-params", str(tmp_path / "neg.json")] + SMALL)
     with pytest.raises(SystemExit):
