@@ -21,14 +21,11 @@ Per control step of h [s], for every env of a batch (Astrom & Hagglund, "Advance
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
-
-DEFAULT_GAINS_PATH = Path(__file__).resolve().parent / "gains" / "pid.json"
 
 
 @dataclass(frozen=True)
@@ -135,17 +132,12 @@ def antagonistic(u: np.ndarray) -> np.ndarray:
     return np.stack([u, -u], axis=-1)
 
 
-def load_gains(env_id: str, path: Path | str = DEFAULT_GAINS_PATH) -> PIDGains:
-    """The tuned gains of ``env_id`` from ``pneumatic_gym/control/gains/pid.json`` (see pneumatic_gym/control/tune.py)."""
-    path = Path(path)
-    if not path.exists():
-        raise FileNotFoundError(
-            f"{path}: no tuned PID gains; run `python -m pneumatic_gym.control.tune --controller pid`"
-        )
-    data = json.loads(path.read_text())
-    if env_id not in data:
-        raise KeyError(f"{path}: no gains for {env_id!r}; tuned ids: {sorted(data)}")
-    return PIDGains(**data[env_id]["gains"])
+def load_gains(env_id: str, gains_dir: Path | str | None = None) -> PIDGains:
+    """The tuned gains of ``env_id`` from ``gains/pid.json`` (or ``gains_dir``), through the
+    baselines' registry (one reader of the gains files, with its errors naming file and id)."""
+    from .baselines import get
+
+    return get("pid").gains(env_id, gains_dir)
 
 
 class PIDPolicy:
