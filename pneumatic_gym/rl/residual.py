@@ -97,16 +97,17 @@ def freeze_base(residual: dict, env_id: str) -> dict:
 
 def base_fingerprint(env_id: str, base: str, gains: dict, n_steps: int = 300) -> str:
     """sha256 (16 hex digits) of the baseline's actions, at full precision, over fixed seeded
-    episodes of the training distribution: the gains frozen into a residual run do not freeze
+    episodes of the baseline's training distribution (``cascade_rig``'s: the rig plants): the gains frozen into a residual run do not freeze
     the baseline's *code*; this does (evaluate.py warns when it changed)."""
     import hashlib
 
     import gymnasium as gym
 
     import pneumatic_gym  # noqa: F401  (registers the ids)
+    from pneumatic_gym.control.baselines import get
 
     h = hashlib.sha256()
-    env = gym.make(env_id, randomize=True)
+    env = gym.make(env_id, **get(base).training_env_kwargs())  # the plants its gains were tuned on
     try:
         agent = base_policy(env, base, gains)
         for kind, seed in FINGERPRINT_EPISODES:

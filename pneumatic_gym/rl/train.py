@@ -157,19 +157,28 @@ def stored_args(args: Args) -> dict:
 def env_files(hp: dict, config_dir: Path) -> None:
     """JSON paths in env_kwargs.nominal_params and env_kwargs.ranges (and eval_env_kwargs; relative
     to the working folder, else to the config folder) -> the values themselves, validated, so the
-    run's config.yaml records them."""
+    run's config.yaml records them. A preset name (nominal_params "paper" or "rig", ranges
+    "default" or "rig", as the env takes them) is resolved to its values too: a later edit of the
+    preset does not change what a recorded run trained on."""
     from pneumatic_gym import ActuatorParams
-    from pneumatic_gym.envs.randomization import load_ranges, ranges_to_dict
+    from pneumatic_gym.envs.randomization import RANGE_PROFILES, load_ranges, ranges_to_dict
+    from pneumatic_gym.params import preset_names
 
     loaders = {
         "nominal_params": lambda p: ActuatorParams.load(p).to_dict(),
         "ranges": lambda p: ranges_to_dict(load_ranges(p)),
     }
+    named = {
+        "nominal_params": (preset_names(), lambda n: ActuatorParams.preset(n).to_dict()),
+        "ranges": (tuple(RANGE_PROFILES), lambda n: ranges_to_dict(RANGE_PROFILES[n]())),
+    }
     for key in ("env_kwargs", "eval_env_kwargs"):
         kw = hp.get(key) or {}
         for name, load in loaders.items():
             path = kw.get(name)
-            if isinstance(path, str):
+            if isinstance(path, str) and path in named[name][0] and not Path(path).exists():
+                hp[key] = kw = {**kw, name: named[name][1](path)}
+            elif isinstance(path, str):
                 full = Path(path) if Path(path).exists() else config_dir / path
                 if not full.exists():
                     raise FileNotFoundError(f"{key}.{name} = {path!r}: no such file")
