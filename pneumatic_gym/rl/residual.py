@@ -97,8 +97,9 @@ def freeze_base(residual: dict, env_id: str) -> dict:
 
 def base_fingerprint(env_id: str, base: str, gains: dict, n_steps: int = 300) -> str:
     """sha256 (16 hex digits) of the baseline's actions, at full precision, over fixed seeded
-    episodes of the baseline's training distribution (``cascade_rig``'s: the rig plants): the gains frozen into a residual run do not freeze
-    the baseline's *code*; this does (evaluate.py warns when it changed)."""
+    episodes of the baseline's training distribution (``cascade_rig``'s: the rig plants): the
+    gains frozen into a residual run do not freeze the baseline's *code*; this does (evaluate.py
+    warns when it changed)."""
     import hashlib
 
     import gymnasium as gym
