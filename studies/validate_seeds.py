@@ -9,6 +9,7 @@ run with the lowest validation ITAE ships, picked before any suite is run.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -57,7 +58,7 @@ def validate(args: Args) -> dict[str, dict[str, float]]:
     if not args.runs:
         raise ValueError("runs: give at least one run folder")
     loaded = [load_agent(r) for r in args.runs]
-    hps = [read_config(r)["hyperparams"] for r in args.runs]
+    hps = [read_config(Path(r))["hyperparams"] for r in args.runs]
     env_ids = {a.env_id for a in loaded}
     plants = {repr(sorted((hp.get("env_kwargs") or {}).items())) for hp in hps}
     if len(env_ids) != 1 or len(plants) != 1:
