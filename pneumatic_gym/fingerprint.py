@@ -59,13 +59,20 @@ def _hash_simulations(h) -> None:
 
 
 def _hash_envs(h) -> None:
+    import warnings
+
     import gymnasium as gym
 
     from .envs import ENV_IDS
     from .envs.references import KINDS
+    from .physics.friction import PassivityWarning
 
     for env_id in ENV_IDS:
-        env = gym.make(env_id, randomize=True)
+        # the hashed envs are the paper preset's, not passive by design: every training run
+        # records this fingerprint, and the warning in its log would be about a plant it never drew
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", PassivityWarning)
+            env = gym.make(env_id, randomize=True)
         for j, kind in enumerate(KINDS):
             obs, _ = env.reset(seed=j, options={"reference": {"kind": kind}})
             rows = [obs.astype(np.float64)]
