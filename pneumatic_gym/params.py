@@ -252,6 +252,12 @@ class ActuatorParams:
         solenoid hysteresis, spool offset); docs/results.md#rig-suite cites each value."""
         return cls.preset("rig")
 
+    @classmethod
+    def rig2(cls) -> ActuatorParams:
+        """The rig v2 preset: :meth:`rig` with compliant end stops (a polyurethane bumper,
+        k_hs = 5e5 N/m, c_hs = 60 N s/m); docs/parameters.md#end-stops gives the sources."""
+        return cls.preset("rig2")
+
     @staticmethod
     def provenance(preset: str = "paper") -> dict[str, dict[str, Any]]:
         """``{field: {"value", "source", "note"}}`` of a preset; source is sourced/derived/calibrated/assumed."""
@@ -398,9 +404,15 @@ def preset_names() -> tuple[str, ...]:
 
 
 def load_preset(name: str) -> dict[str, dict[str, Any]]:
-    """Read ``data/<name>_preset.json`` and check it covers every field with a known source."""
+    """Read ``data/<name>_preset.json`` and check it covers every field with a known source.
+
+    A preset file may name the preset it derives from (top-level ``"preset": "rig"``): its
+    ``parameters`` then hold only the fields it changes, and every other field is that preset's."""
     text = resources.files("pneumatic_gym").joinpath(f"data/{name}_preset.json").read_text()
-    raw = json.loads(text)["parameters"]
+    data = json.loads(text)
+    raw = data["parameters"]
+    if PRESET_KEY in data:
+        raw = {**load_preset(data[PRESET_KEY]), **raw}
     missing = set(ActuatorParams.field_names()) - set(raw)
     if missing:
         raise ValueError(f"preset {name!r} lacks fields {sorted(missing)}")

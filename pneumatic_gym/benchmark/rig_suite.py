@@ -19,13 +19,22 @@ through the reset option ``params``. Every plant is LuGre-passive (no ``Passivit
 
 The agents keep the models and gains they were designed with (the paper preset; the rig
 preset for the rig-trained baselines ``pid_rig`` and ``cascade_rig``): the ratio of an agent's
-rig score to its suite-v1 score (:func:`sim_to_real`) is the benchmark's sim-to-real gap. Changing anything here changes this suite: bump ``RIG_SUITE_VERSION``.
+rig score to its suite-v1 score (:func:`sim_to_real`) is the benchmark's sim-to-real gap.
+
+**Rig suite v2** (``python evaluate.py --suite rig2``) is rig suite v1 with compliant end stops:
+the ``rig2`` preset (:meth:`ActuatorParams.rig2 <pneumatic_gym.params.ActuatorParams.rig2>`, a
+polyurethane bumper) and the ``rig2`` profile (:meth:`RandomizationRanges.rig2
+<pneumatic_gym.envs.randomization.RandomizationRanges.rig2>`, the stops drawn last). It keeps v1's
+plant seed, so each of its plants is rig v1's plant with a bumper added (the hard corner's the
+stiffest, least damped one): rig v2 / rig v1 is the stops' own effect. Rig v1 stays as published.
+A published suite never changes: a change here is a new entry of :data:`RIG_SUITES`.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -33,10 +42,13 @@ from pneumatic_gym import ActuatorParams
 from pneumatic_gym.envs import task_of
 from pneumatic_gym.envs.randomization import (
     RANDOMIZED_FIELDS,
+    RANGE_PROFILES,
     RIG_FIELDS,
+    STOP_FIELDS,
     RandomizationRanges,
     randomize_params,
     ranges_to_dict,
+    stop_draws,
 )
 from pneumatic_gym.envs.task import make_spec
 
@@ -44,8 +56,36 @@ from .suite import _HARD_LOW, N_PER_KIND, N_RANDOM_PLANTS, Scenario, cross, suit
 
 RIG_SUITE_VERSION = 1
 RIG_SUITE_SEED = 7_772_001  # held out, and apart from SUITE_SEED: the plants only (the references are v1's)
-_RIG_HARD_LOW = ("tube_diameter_m", "inlet_critical_pressure_ratio", "exhaust_critical_pressure_ratio")
-"""Rig fields whose low end is the harder plant (a narrower tube, a lower b: less flow)."""
+
+
+@dataclass(frozen=True)
+class RigSuite:
+    """One published rig suite: its ``--suite`` name, version, preset, randomization profile and plant seed."""
+
+    name: str
+    version: int
+    preset: str
+    """the nominal plant (``ActuatorParams.preset``)"""
+    profile: str
+    """the randomization profile (``RANGE_PROFILES``)"""
+    seed: int
+    description: str
+
+
+RIG_SUITES = {
+    "rig": RigSuite("rig", RIG_SUITE_VERSION, "rig", "rig", RIG_SUITE_SEED, "the rig preset"),
+    "rig2": RigSuite("rig2", 2, "rig2", "rig2", RIG_SUITE_SEED, "the rig v2 preset (rig physics and compliant stops)"),
+}
+"""The rig suites by ``--suite`` name; rig v2 keeps v1's plant seed (module docstring)."""
+
+_RIG_HARD_LOW = (
+    "tube_diameter_m",
+    "inlet_critical_pressure_ratio",
+    "exhaust_critical_pressure_ratio",
+    "stop_damping_ratio",
+)
+"""Rig fields whose low end is the harder plant (a narrower tube, a lower b: less flow; a less
+damped bumper: more rebound)."""
 
 _NOISE = ("position_noise_m", "velocity_noise_m_per_s", "pressure_noise_pa", "force_noise_n")
 RIG_SENSORS: dict[str, dict[str, float] | None] = {
@@ -74,7 +114,9 @@ def rig_corner_params(nominal: ActuatorParams, ranges: RandomizationRanges, hard
     u = [float((name in _HARD_LOW) != hard) for name in RANDOMIZED_FIELDS]
     active = [n for n in RIG_FIELDS if getattr(ranges, n)[1] > getattr(ranges, n)[0]]
     u_rig = [float((name in _RIG_HARD_LOW) != hard) for name in active]
-    rng = _SequenceRng(u, u_rig)
+    stops = [n for n in STOP_FIELDS if getattr(ranges, n)[1] > getattr(ranges, n)[0]]
+    u_stop = [float((name in _RIG_HARD_LOW) != hard) for name in stops]
+    rng = _SequenceRng(u, u_rig, *([u_stop] if stops and nominal.stop_stiffness_n_per_m > 0 else []))
     return randomize_params(nominal, rng, ranges, contact=contact).to_dict()  # type: ignore[arg-type]  # duck-typed rng
 
 
@@ -92,14 +134,16 @@ def pinned_sensors(ranges: RandomizationRanges, plant: str) -> RandomizationRang
 
 
 def build_rig_suite(
-    env_id: str, n_per_kind: int = N_PER_KIND, n_random_plants: int = N_RANDOM_PLANTS
+    env_id: str, n_per_kind: int = N_PER_KIND, n_random_plants: int = N_RANDOM_PLANTS, suite: str = "rig"
 ) -> list[Scenario]:
-    """The rig scenarios of ``env_id`` (deterministic): suite v1's references, in v1's order, on
-    the rig plants nominal, hard, light, rand-0..."""
+    """The scenarios of rig suite ``suite`` (a key of :data:`RIG_SUITES`) for ``env_id``
+    (deterministic): suite v1's references, in v1's order, on the rig plants nominal, hard,
+    light, rand-0..."""
+    d = RIG_SUITES[suite]
     force = task_of(env_id) == "force"
     task = "force" if force else "position"
-    rig = ActuatorParams.rig()
-    spec = make_spec(task=task, randomize=True, nominal_params=rig, ranges=RandomizationRanges.rig())
+    rig = ActuatorParams.preset(d.preset)
+    spec = make_spec(task=task, randomize=True, nominal_params=rig, ranges=RANGE_PROFILES[d.profile]())
     nom, ranges = spec.nominal, spec.ranges
     refs = suite_references(spec, n_per_kind)  # v1's values: the rig keeps the paper's stroke
 
@@ -110,13 +154,17 @@ def build_rig_suite(
             "ranges": ranges_to_dict(pinned_sensors(ranges, plant)),
         }
 
-    plants: list[tuple[str, dict, dict | None, int]] = [("nominal", kw("nominal"), nom.to_dict(), RIG_SUITE_SEED)]
-    plants.append(("hard", kw("hard"), rig_corner_params(nom, ranges, True, force), RIG_SUITE_SEED + 100))
-    plants.append(("light", kw("light"), rig_corner_params(nom, ranges, False, force), RIG_SUITE_SEED + 1))
-    prng = np.random.default_rng(RIG_SUITE_SEED + 2)
+    seed = d.seed
+    plants: list[tuple[str, dict, dict | None, int]] = [("nominal", kw("nominal"), nom.to_dict(), seed)]
+    plants.append(("hard", kw("hard"), rig_corner_params(nom, ranges, True, force), seed + 100))
+    plants.append(("light", kw("light"), rig_corner_params(nom, ranges, False, force), seed + 1))
+    # the stops come from their own stream, so the other draws stay rig v1's plant by plant
+    no_stops = dataclasses.replace(ranges, **{n: getattr(RandomizationRanges(), n) for n in STOP_FIELDS})
+    prng, srng = np.random.default_rng(seed + 2), np.random.default_rng(seed + 3)
     for k in range(n_random_plants):
-        p = randomize_params(nom, prng, ranges, contact=force).to_dict()
-        plants.append((f"rand-{k}", kw("rand"), p, RIG_SUITE_SEED + 10 + k))
+        p = randomize_params(nom, prng, no_stops, contact=force)
+        p = p.replace(**stop_draws(nom, srng, ranges, p.piston_mass_kg + p.load_mass_kg))
+        plants.append((f"rand-{k}", kw("rand"), p.to_dict(), seed + 10 + k))
     return cross(refs, plants)
 
 
@@ -151,13 +199,13 @@ def sim_to_real(rig_rows: dict[str, list[dict]], v1_rows: dict[str, list[dict]])
     return out
 
 
-def sim_to_real_table(gap: dict[str, dict], task: str) -> str:
-    """The Markdown sim-to-real table of :func:`sim_to_real`."""
+def sim_to_real_table(gap: dict[str, dict], task: str, version: int = RIG_SUITE_VERSION) -> str:
+    """The Markdown sim-to-real table of :func:`sim_to_real` (rig suite ``version`` against v1)."""
     from .report import fmt, fmt_ratio
 
     head = ["agent", "RMSE v1", "RMSE rig", "RMSE rig/v1", "ITAE v1", "ITAE rig", "ITAE rig/v1", "faults v1/rig"]
     lines = [
-        f"### Sim-to-real gap (rig suite v{RIG_SUITE_VERSION} / suite v1: ratio of the means; "
+        f"### Sim-to-real gap (rig suite v{version} / suite v1: ratio of the means; "
         "paired = geometric mean of the per-scenario ratios)",
         "",
         "| " + " | ".join(head) + " |",

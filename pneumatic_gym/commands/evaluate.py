@@ -68,7 +68,7 @@ class Args:
     frontier: bool = True
     """show the oracle's stored scores (pneumatic_gym/benchmark/frontiers/, made by pneumatic-gym frontier) and the reach bound: the frontier table and every ratio to the oracle"""
     suite: str = "v1"
-    """v1 (the benchmark) or rig: suite v1's references on plants with the rig physics on (pneumatic_gym/benchmark/rig_suite.py), the agents keeping their models and gains; also runs suite v1 and adds the sim-to-real table, every agent's rig / v1 RMSE and ITAE"""
+    """v1 (the benchmark), rig (rig suite v1: suite v1's references on plants with the rig physics on, pneumatic_gym/benchmark/rig_suite.py) or rig2 (rig suite v2: rig v1's plants with compliant end stops); the agents keep their models and gains; a rig suite also runs suite v1 and adds the sim-to-real table, every agent's rig / v1 RMSE and ITAE"""
     nominal_params: str | None = None
     """ActuatorParams JSON (e.g. DIR/params.json of python -m pneumatic_gym.identify fit) as the suite's nominal plant: every plant of the suite is built around it and the baselines take it as their model (a residual policy's baseline keeps the nominal it was trained around); warns for gains and policies tuned on another nominal (default: the paper preset)"""
 
@@ -86,11 +86,13 @@ class Args:
                 "--nominal-params and --grid: the robustness map is built around the paper preset; leave one out"
             )
 
-        if self.suite not in ("v1", "rig"):
-            raise ValueError(f"--suite {self.suite!r}: valid v1, rig")
-        if self.suite == "rig" and (self.grid or self.nominal_params is not None):
+        from pneumatic_gym.benchmark.rig_suite import RIG_SUITES
+
+        if self.suite not in ("v1", *RIG_SUITES):
+            raise ValueError(f"--suite {self.suite!r}: valid {', '.join(('v1', *RIG_SUITES))}")
+        if self.suite != "v1" and (self.grid or self.nominal_params is not None):
             raise ValueError(
-                "--suite rig builds its plants around the rig preset: leave out --grid and --nominal-params"
+                f"--suite {self.suite} builds its plants around its own rig preset: leave out --grid and --nominal-params"
             )
         if self.env_id is not None and self.env_id not in ENV_IDS:
             raise ValueError(f"--env-id {self.env_id!r}: valid {list(ENV_IDS)}")
@@ -447,7 +449,7 @@ def _evaluate(args: Args, staged: StagedOutput) -> dict:
     nominal_info = {"source": source, "description": plant, "params": nominal.to_dict()}
     rig = (
         _rig(args, result, [(a.name, a.agent) for a in agents], env_id, n_steps, dt_s, notes)
-        if args.suite == "rig"
+        if args.suite != "v1"
         else None
     )
     if rig is not None:
@@ -473,15 +475,16 @@ def _evaluate(args: Args, staged: StagedOutput) -> dict:
 
 
 def _rig(args: Args, result: dict, agents: list, env_id: str, n_steps: int, dt_s: float, notes: list[str]) -> dict:
-    """--suite rig: ``result`` (suite v1, already run) becomes the rig suite's, in place; returns the
-    rig scenarios, header, nominal record and the sim-to-real gap against the v1 run."""
+    """--suite rig or rig2: ``result`` (suite v1, already run) becomes the rig suite's, in place;
+    returns the rig scenarios, header, nominal record and the sim-to-real gap against the v1 run."""
     from pneumatic_gym import ActuatorParams
-    from pneumatic_gym.benchmark.rig_suite import RIG_SUITE_VERSION, build_rig_suite, sim_to_real, sim_to_real_table
+    from pneumatic_gym.benchmark.rig_suite import RIG_SUITES, build_rig_suite, sim_to_real, sim_to_real_table
     from pneumatic_gym.benchmark.scoring import run_benchmark, summarize
     from pneumatic_gym.envs import task_of
 
     v1_rows = result["rows"]
-    scenarios = build_rig_suite(env_id, args.n_per_kind, args.n_random_plants)
+    d = RIG_SUITES[args.suite]
+    scenarios = build_rig_suite(env_id, args.n_per_kind, args.n_random_plants, args.suite)
     rig = run_benchmark(agents, env_id, scenarios, n_steps, dt_s, progress=args.progress_bar)
     kinds = {n: result["aggregate"][n]["kind"] for n, _ in agents}
     labels = {n: result["aggregate"][n]["label"] for n, _ in agents}
@@ -489,24 +492,25 @@ def _rig(args: Args, result: dict, agents: list, env_id: str, n_steps: int, dt_s
     result["frontier"] = None
     if args.frontier:  # the rig suite's own stored oracle (pneumatic-gym frontier --suite rig)
         result["frontier"] = _add_frontier(
-            result, kinds, labels, env_id, scenarios, n_steps, None, notes, "rig", RIG_SUITE_VERSION
+            result, kinds, labels, env_id, scenarios, n_steps, None, notes, d.name, d.version
         )
     result["aggregate"], result["strongest_baseline"] = summarize(result["rows"], kinds, labels)
     gap = sim_to_real(result["rows"], v1_rows)
     head = (
-        f"## Rig-physics benchmark (rig suite v{RIG_SUITE_VERSION}): {env_id}, {len(scenarios)} scenarios x "
-        f"{n_steps} steps\n\nPlants around the rig preset (docs/results.md#rig-suite); the agents keep the models "
-        "and gains they were designed with."
+        f"## Rig-physics benchmark (rig suite v{d.version}): {env_id}, {len(scenarios)} scenarios x "
+        f"{n_steps} steps\n\nPlants around {d.description} (docs/results.md#rig-suite); the agents keep the "
+        "models and gains they were designed with."
     )
-    params = ActuatorParams.rig()
-    nominal = {"source": "rig", "description": "the rig preset", "params": params.to_dict()}
+    params = ActuatorParams.preset(d.preset)
+    nominal = {"source": d.preset, "description": d.description, "params": params.to_dict()}
     return {
         "scenarios": scenarios,
         "header": head,
         "nominal": nominal,
         "gap": gap,
-        "table": sim_to_real_table(gap, task_of(env_id)),
-        "version": RIG_SUITE_VERSION,
+        "table": sim_to_real_table(gap, task_of(env_id), d.version),
+        "version": d.version,
+        "suite": d.name,
     }
 
 
@@ -518,7 +522,7 @@ def _write_rig(folder: Path, rig: dict) -> None:
     from pneumatic_gym.benchmark.report import dump_json
 
     summary = json.loads((folder / "summary.json").read_text())
-    summary.update(suite="rig", suite_version=rig["version"], sim_to_real=rig["gap"])
+    summary.update(suite=rig["suite"], suite_version=rig["version"], sim_to_real=rig["gap"])
     atomic_write_text(folder / "summary.json", dump_json(summary))
     report = (folder / "report.md").read_text()
     atomic_write_text(folder / "report.md", report + "\n" + rig["table"] + "\n")

@@ -26,7 +26,7 @@ from pathlib import Path
 
 from pneumatic_gym import cli
 
-SUITES = ("v1", "rig")
+SUITES = ("v1", "rig", "rig2")
 
 
 @dataclass
@@ -36,7 +36,7 @@ class Args:
     env_id: str = "ServoPneumatic-v0"
     """task: ServoPneumatic-v0 or ServoPneumaticForce-v0"""
     suite: str = "v1"
-    """the benchmark suite: v1 (pneumatic_gym/benchmark/suite.py) or rig (suite v1's references on the rig plants: pneumatic_gym/benchmark/rig_suite.py)"""
+    """the benchmark suite: v1 (pneumatic_gym/benchmark/suite.py), rig (suite v1's references on the rig plants: pneumatic_gym/benchmark/rig_suite.py) or rig2 (rig v1's plants with compliant end stops)"""
     out: str | None = None
     """JSON file to write (default: the package's stored frontier of this env and suite)"""
     workers: int = 2
@@ -104,10 +104,10 @@ class Args:
 
 def suite_scenarios(env_id: str, suite: str) -> tuple[list, int]:
     """``(scenarios, version)`` of the named suite of ``env_id``."""
-    if suite == "rig":
-        from pneumatic_gym.benchmark.rig_suite import RIG_SUITE_VERSION, build_rig_suite
+    if suite != "v1":
+        from pneumatic_gym.benchmark.rig_suite import RIG_SUITES, build_rig_suite
 
-        return build_rig_suite(env_id), RIG_SUITE_VERSION
+        return build_rig_suite(env_id, suite=suite), RIG_SUITES[suite].version
     from pneumatic_gym.benchmark.suite import SUITE_VERSION, build_suite
 
     return build_suite(env_id), SUITE_VERSION

@@ -8,12 +8,15 @@ a == b still consumes its draw, so pinning one range never shifts the others. Th
 exception are the sensor models (``SENSOR_MODEL_FIELDS``), drawn last and only when a < b,
 and the rig physics (``RIG_FIELDS``: tube bore, ISO 6358 critical ratios, coil lag, solenoid
 hysteresis, spool offset), drawn after the other parameters and only when a < b, so that their
-defaults leave the stream of earlier versions unchanged. :meth:`RandomizationRanges.rig` is the
-profile around the ``rig`` preset (docs/results.md#rig-suite cites each range).
+defaults leave the stream of earlier versions unchanged; the compliant end stops
+(``STOP_FIELDS``) come after them by the same rule. :meth:`RandomizationRanges.rig` is the
+profile around the ``rig`` preset (docs/results.md#rig-suite cites each range),
+:meth:`RandomizationRanges.rig2` the rig v2 profile around the ``rig2`` preset.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from dataclasses import dataclass, fields
@@ -23,7 +26,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from ..atomic import atomic_write_text
-from ..params import ISO_CONDUCTANCE_OF, PARAMETER_TABLE, ActuatorParams
+from ..params import ISO_CONDUCTANCE_OF, PARAMETER_TABLE, STOP_STIFFNESS_MIN_N_PER_M, ActuatorParams
 
 SENSOR_MODEL_FIELDS = ("position_resolution_m", "pressure_lag_s")
 """Sensor-model ranges drawn after the latency, each only when its range is non-degenerate."""
@@ -38,6 +41,11 @@ RIG_OFFSET = ("spool_offset_m",)
 RIG_FIELDS = RIG_SCALE + RIG_OFFSET
 """Rig-physics ranges (ActuatorParams fields), drawn after ``RANDOMIZED_FIELDS`` in this order,
 only those with a < b; a degenerate range leaves the nominal value (no draw)."""
+STOP_FIELDS = ("stop_stiffness_n_per_m", "stop_damping_ratio")
+"""Compliant end-stop ranges (rig v2), drawn after ``RIG_FIELDS`` in this order, only those with
+a < b: the stiffness as a factor on the nominal k_hs, the damping as the ratio
+zeta = c_hs / (2 sqrt(k_hs M)) of the episode's moving mass M (piston plus drawn load), so that
+a heavier load keeps the bumper's restitution (docs/parameters.md#end-stops)."""
 
 
 @dataclass(frozen=True)
@@ -85,6 +93,9 @@ class RandomizationRanges:
     coil_time_constant_s: tuple = (1.0, 1.0)  # *U(a,b), rig
     solenoid_hysteresis_a: tuple = (1.0, 1.0)  # *U(a,b), rig
     spool_offset_m: tuple = (0.0, 0.0)  # +U(a,b), rig: clipped to +- spool_travel_m
+    # compliant end stops, off by default: drawn only when a < b, and only on a compliant nominal
+    stop_stiffness_n_per_m: tuple = (1.0, 1.0)  # *U(a,b), rig v2: clipped into [1e4, 1e8] N/m
+    stop_damping_ratio: tuple = (0.0, 0.0)  # =U(a,b), rig v2: c_hs = 2 zeta sqrt(k_hs M) [-]
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -96,9 +107,14 @@ class RandomizationRanges:
                 raise ValueError(f"RandomizationRanges.{name} = {getattr(self, name)!r}: need 0 <= a <= b")
         if self.latency_steps[0] < 0 or any(int(v) != v for v in self.latency_steps):
             raise ValueError(f"latency_steps = {self.latency_steps!r}: need integers >= 0")
-        for name in RIG_SCALE:
+        for name in (*RIG_SCALE, "stop_damping_ratio"):
             if getattr(self, name)[0] < 0.0:
-                raise ValueError(f"RandomizationRanges.{name} = {getattr(self, name)!r}: a factor, need 0 <= a <= b")
+                raise ValueError(f"RandomizationRanges.{name} = {getattr(self, name)!r}: need 0 <= a <= b")
+        if self.stop_stiffness_n_per_m[0] <= 0.0:
+            raise ValueError(
+                f"RandomizationRanges.stop_stiffness_n_per_m = {self.stop_stiffness_n_per_m!r}: a factor on "
+                "the nominal stiffness, need 0 < a <= b"
+            )
 
     @classmethod
     def rig(cls) -> RandomizationRanges:
@@ -126,8 +142,16 @@ class RandomizationRanges:
             spool_offset_m=(-0.5e-5, 1.0e-5),
         )
 
+    @classmethod
+    def rig2(cls) -> RandomizationRanges:
+        """The rig v2 profile, around the ``rig2`` preset (the env's ``ranges="rig2"``): the rig
+        profile plus compliant end stops, k_hs from 2e5 to 2e6 N/m (x0.4-4 on the preset's 5e5)
+        and a damping ratio zeta of 0.07-0.22, a no-pull restitution of about 0.8-0.55
+        (docs/parameters.md#end-stops gives the sources)."""
+        return dataclasses.replace(cls.rig(), stop_stiffness_n_per_m=(0.4, 4.0), stop_damping_ratio=(0.07, 0.22))
 
-RANGE_PROFILES = {"default": RandomizationRanges, "rig": RandomizationRanges.rig}
+
+RANGE_PROFILES = {"default": RandomizationRanges, "rig": RandomizationRanges.rig, "rig2": RandomizationRanges.rig2}
 """The named randomization profiles the env takes as ``ranges=<name>``."""
 
 
@@ -239,6 +263,7 @@ def randomize_params(
         for cd, c in ISO_CONDUCTANCE_OF.items():
             ch[c] = min(getattr(nominal, c) * factors[cd], PARAMETER_TABLE[c].hi)
     ch.update(_rig_draws(nominal, rng, ranges))
+    ch.update(stop_draws(nominal, rng, ranges, nominal.piston_mass_kg + ch["load_mass_kg"]))
     return nominal.replace(**ch)
 
 
@@ -263,6 +288,32 @@ def _rig_draws(nominal: ActuatorParams, rng: np.random.Generator, ranges: Random
         ch["spool_offset_m"] = min(max(ch["spool_offset_m"], -nominal.spool_travel_m), nominal.spool_travel_m)
     if "tube_diameter_m" in ch:
         ch["tube_diameter_m"] = max(ch["tube_diameter_m"], 1e-6)  # (0, hi]: open at 0
+    return ch
+
+
+def stop_draws(nominal: ActuatorParams, rng: np.random.Generator, ranges: RandomizationRanges, mass_kg: float) -> dict:
+    """The compliant-stop fields of :data:`STOP_FIELDS` with a non-degenerate range (one uniform
+    vector, none if no such range), on a nominal with compliant stops only (a rigid stop has no
+    stiffness to scale and takes no damping: then nothing is drawn)."""
+    active = [n for n in STOP_FIELDS if getattr(ranges, n)[1] > getattr(ranges, n)[0]]
+    if not active or nominal.stop_stiffness_n_per_m == 0.0:
+        return {}
+    u = dict(zip(active, rng.uniform(size=len(active))))
+
+    def draw(name: str) -> float:
+        a, b = getattr(ranges, name)
+        return a + (b - a) * u[name]
+
+    ch = {}
+    if "stop_stiffness_n_per_m" in u:
+        k = nominal.stop_stiffness_n_per_m * draw("stop_stiffness_n_per_m")
+        ch["stop_stiffness_n_per_m"] = min(
+            max(k, STOP_STIFFNESS_MIN_N_PER_M), PARAMETER_TABLE["stop_stiffness_n_per_m"].hi
+        )
+    if "stop_damping_ratio" in u:
+        k = ch.get("stop_stiffness_n_per_m", nominal.stop_stiffness_n_per_m)
+        c = 2.0 * draw("stop_damping_ratio") * math.sqrt(k * mass_kg)
+        ch["stop_damping_n_s_per_m"] = min(c, PARAMETER_TABLE["stop_damping_n_s_per_m"].hi)
     return ch
 
 

@@ -14,13 +14,44 @@ import pytest
 from pneumatic_gym import ActuatorParams
 from pneumatic_gym.benchmark import rig_suite
 from pneumatic_gym.benchmark.suite import SUITE_SEED, SUITE_VERSION, build_suite
-from pneumatic_gym.envs.randomization import least_passive_corner, ranges_from_dict
+from pneumatic_gym.envs.randomization import (
+    STOP_FIELDS,
+    RandomizationRanges,
+    least_passive_corner,
+    ranges_from_dict,
+    ranges_to_dict,
+)
 from pneumatic_gym.physics.friction import PassivityWarning
 
 ENV_IDS = ("ServoPneumatic-v0", "ServoPneumaticForce-v0")
-V1_DIGEST = {"ServoPneumatic-v0": "2a94cffe36970c34", "ServoPneumaticForce-v0": "aef7f4b948fa5c00"}
-"""sha256[:16] of :func:`digest` of ``build_suite(env_id)`` as base commit 9e0f5d9 built it: guards
-the identity of suite v1 (names, seeds, env kwargs, reference values, x0, params), bit for bit."""
+
+
+def sin_kernel() -> str:
+    """Which float64 ``np.sin`` numpy runs here: ``"avx512"`` (its SVML kernel, on CPUs with
+    AVX512_SKX) or ``"libm"`` (the C library's, elsewhere). The two differ in the last ulp of some
+    values, so the sine and chirp references of a suite are bit-identical only between machines
+    of one kind; everything else a suite holds is the same on both."""
+    from numpy._core._multiarray_umath import __cpu_features__
+
+    return "avx512" if __cpu_features__.get("AVX512_SKX") else "libm"
+
+
+V1_DIGEST = {
+    ("ServoPneumatic-v0", "avx512"): "2a94cffe36970c34",
+    ("ServoPneumaticForce-v0", "avx512"): "aef7f4b948fa5c00",
+    ("ServoPneumatic-v0", "libm"): "8f5782f98b62fd73",
+    ("ServoPneumaticForce-v0", "libm"): "7cc82c870ec755a4",
+}
+"""sha256[:16] of :func:`digest` of ``build_suite(env_id)`` as base commit 9e0f5d9 built it on an
+AVX-512 machine (the digests every session until 2026-12-24 checked), and as 1e785e3 built it on
+an AVX2 machine without AVX-512 (first seen 2026-12-24): guards the identity of suite v1 (names, seeds, env kwargs, reference values, x0,
+params), bit for bit on each kind of machine."""
+V1_STRUCTURE = {"ServoPneumatic-v0": "c59a44cd21c48670", "ServoPneumaticForce-v0": "8082556c946ab3eb"}
+""":func:`digest` of suite v1 without its reference values: uniform draws and arithmetic only, no
+transcendental function, so the same on every machine."""
+RIG_V1_STRUCTURE = {"ServoPneumatic-v0": "d8a3ffe5352d8277", "ServoPneumaticForce-v0": "e13f913ea3cbc81a"}
+""":func:`digest` of rig suite v1 without its reference values (v1's, by
+``test_rig_suite_has_v1s_references``) as 8246f1c built it, the last commit before rig suite v2."""
 
 
 def _canon(x):
@@ -51,15 +82,34 @@ def _without_later_defaults(x):
     return x
 
 
-def digest(scenarios) -> str:
+def _without_later_ranges(kw: dict) -> dict:
+    """env kwargs without the randomization ranges added since 8246f1c (the compliant stops'),
+    while at their defaults: fields that draw nothing are no part of a suite's identity."""
+    if not isinstance(kw.get("ranges"), dict):
+        return kw
+    default = ranges_to_dict(RandomizationRanges())
+    ranges = {k: v for k, v in kw["ranges"].items() if not (k in STOP_FIELDS and list(v) == default[k])}
+    return {**kw, "ranges": ranges}
+
+
+def digest(scenarios, references: bool = True) -> str:
+    """sha256[:16] of every scenario's name, plant, seed, env kwargs and reset options;
+    ``references=False`` leaves out the reference values (the part that depends on numpy's sin kernel)."""
+
+    def options(s):
+        opts = _without_later_defaults(s.episode.options)
+        if not references:
+            opts = {**opts, "reference": {k: v for k, v in opts["reference"].items() if k != "values"}}
+        return opts
+
     rows = [
         [
             s.name,
             s.kind,
             s.plant,
             s.episode.seed,
-            _canon(_without_later_defaults(s.episode.env_kwargs)),
-            _canon(_without_later_defaults(s.episode.options)),
+            _canon(_without_later_defaults(_without_later_ranges(s.episode.env_kwargs))),
+            _canon(options(s)),
         ]
         for s in scenarios
     ]
@@ -78,13 +128,16 @@ def suites(request):
 def test_suite_v1_is_unchanged(suites):
     env_id, v1, _ = suites
     assert SUITE_VERSION == 1 and SUITE_SEED == 7_771_001
-    assert digest(v1) == V1_DIGEST[env_id]
+    assert digest(v1, references=False) == V1_STRUCTURE[env_id]
+    assert digest(v1) == V1_DIGEST[env_id, sin_kernel()]
 
 
-def test_rig_suite_is_deterministic_and_versioned(suites):
+def test_rig_suite_v1_is_unchanged_deterministic_and_versioned(suites):
     env_id, _, rig = suites
     assert rig_suite.RIG_SUITE_VERSION == 1 and rig_suite.RIG_SUITE_SEED != SUITE_SEED
+    assert rig_suite.RIG_SUITES["rig"].version == 1 and rig_suite.RIG_SUITES["rig"].seed == rig_suite.RIG_SUITE_SEED
     assert digest(rig_suite.build_rig_suite(env_id)) == digest(rig)
+    assert digest(rig, references=False) == RIG_V1_STRUCTURE[env_id]
     assert len(rig) == 60 and {s.plant for s in rig} == {"nominal", "hard", "light", "rand-0", "rand-1"}
 
 
@@ -150,3 +203,62 @@ def test_sim_to_real_pairs_scenarios_and_divides_the_means():
     assert gap["faults_rig"] == 1 and gap["faults_v1"] == 0
     with pytest.raises(ValueError, match="do not pair"):
         rig_suite.sim_to_real(rows_rig, {"pid": rows_v1["pid"][::-1]})
+
+
+@pytest.fixture(scope="module", params=ENV_IDS)
+def rig_pair(request):
+    env_id = request.param
+    return env_id, rig_suite.build_rig_suite(env_id), rig_suite.build_rig_suite(env_id, suite="rig2")
+
+
+def _zeta(p) -> float:
+    """Damping ratio of the moving mass (piston and load) on the bumper, c / (2 sqrt(k M))."""
+    return p.stop_damping_n_s_per_m / (2.0 * np.sqrt(p.stop_stiffness_n_per_m * (p.piston_mass_kg + p.load_mass_kg)))
+
+
+def test_rig_suite_v2_is_rig_v1_with_compliant_stops(rig_pair):
+    """Versioned beside v1, deterministic, the same plants but for the stops, and every plant's
+    bumper inside the profile's box: k_hs 2e5-2e6 N/m, zeta 0.07-0.22 (hard: stiffest, least damped)."""
+    env_id, rig1, rig2 = rig_pair
+    d = rig_suite.RIG_SUITES["rig2"]
+    assert d.version == 2 and d.preset == "rig2" and d.profile == "rig2"
+    assert digest(rig_suite.build_rig_suite(env_id, suite="rig2")) == digest(rig2)
+    assert [s.name for s in rig2] == [s.name for s in rig1]
+    stops = ("stop_stiffness_n_per_m", "stop_damping_n_s_per_m")
+    for a, b in zip(rig1[:: len(rig1) // 5], rig2[:: len(rig2) // 5]):
+        pa, pb = a.episode.options["params"], b.episode.options["params"]
+        assert {k: v for k, v in pa.items() if k not in stops} == {k: v for k, v in pb.items() if k not in stops}
+        assert pa["stop_stiffness_n_per_m"] == 0.0  # rig v1: rigid stops
+        p = ActuatorParams.from_dict(pb)
+        assert 2e5 * (1 - 1e-12) <= p.stop_stiffness_n_per_m <= 2e6 * (1 + 1e-12), b.plant
+        if b.plant != "nominal":
+            assert 0.07 - 1e-12 <= _zeta(p) <= 0.22 + 1e-12, b.plant
+        ranges = ranges_from_dict(b.episode.env_kwargs["ranges"])
+        assert ranges.stop_stiffness_n_per_m == (0.4, 4.0) and ranges.stop_damping_ratio == (0.07, 0.22)
+        assert ActuatorParams.from_dict(b.episode.env_kwargs["nominal_params"]) == ActuatorParams.rig2()
+    hard = ActuatorParams.from_dict(next(s for s in rig2 if s.plant == "hard").episode.options["params"])
+    assert hard.stop_stiffness_n_per_m == pytest.approx(2e6) and _zeta(hard) == pytest.approx(0.07)
+
+
+def test_rig_suite_v2_plants_press_into_their_bumpers():
+    """The stops are really on: on the rig v2 nominal plant (position task), full drive into the
+    cap end pushes the piston past +L/2 by F / k_hs (static penetration), where the rigid v1 stop
+    holds it at L/2."""
+    env_id, out = "ServoPneumatic-v0", {}
+    for name in ("rig", "rig2"):
+        s = next(s for s in rig_suite.build_rig_suite(env_id, suite=name) if s.plant == "nominal")
+        env = gym.make(env_id, **s.episode.env_kwargs)
+        env.reset(seed=s.episode.seed, options={"params": s.episode.options["params"], "x0_m": 0.0})
+        for _ in range(600):
+            _, _, term, trunc, info = env.step(np.array([1.0, -1.0], np.float32))
+        out[name] = info
+        env.close()
+    p = ActuatorParams.rig2()
+    half = p.stroke_m / 2
+    assert out["rig"]["x_m"] == pytest.approx(half, abs=1e-9)
+    a1, a2 = np.pi * p.bore_diameter_m**2 / 4, np.pi * (p.bore_diameter_m**2 - p.rod_diameter_m**2) / 4
+    f_net = out["rig2"]["p1_pa"] * a1 - out["rig2"]["p2_pa"] * a2 - p.ambient_pressure_pa * (a1 - a2)
+    penetration = out["rig2"]["x_m"] - half
+    assert penetration > 0
+    # static balance: the bumper's k x carries the net pressure force, up to the seal's friction
+    assert abs(p.stop_stiffness_n_per_m * penetration - f_net) <= p.static_friction_n * 1.25

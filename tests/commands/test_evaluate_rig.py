@@ -11,27 +11,31 @@ from pneumatic_gym.benchmark.rig_suite import RIG_SUITE_VERSION
 from pneumatic_gym.commands import evaluate
 
 
-def test_rig_suite_run_writes_the_sim_to_real_gap(tmp_path, capsys):
+@pytest.mark.parametrize("suite, version", [("rig", RIG_SUITE_VERSION), ("rig2", 2)])
+def test_rig_suite_run_writes_the_sim_to_real_gap(suite, version, tmp_path, capsys):
     out = tmp_path / "rig"
     evaluate.main(
-        ["--suite", "rig", "--n-steps", "50", "--agents", "pid", "--no-figures", "--no-progress-bar", "--out", str(out)]
+        ["--suite", suite, "--n-steps", "50", "--agents", "pid", "--no-figures", "--no-progress-bar", "--out", str(out)]
     )
     printed = capsys.readouterr().out
     assert "Rig-physics benchmark" in printed and "Sim-to-real gap" in printed and "### Per plant group" in printed
+    assert f"rig suite v{version}" in printed
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["suite"] == "rig" and summary["suite_version"] == RIG_SUITE_VERSION
-    assert summary["nominal_plant"]["source"] == "rig" and summary["n_scenarios"] == 60
+    assert summary["suite"] == suite and summary["suite_version"] == version
+    assert summary["nominal_plant"]["source"] == suite and summary["n_scenarios"] == 60
     gap = summary["sim_to_real"]["pid"]
     assert gap["rmse_rig"] > 0 and gap["rmse_v1"] > 0
     assert gap["rmse_ratio"] == pytest.approx(gap["rmse_rig"] / gap["rmse_v1"])
     assert "Sim-to-real gap" in (out / "report.md").read_text()
     scenarios = json.loads((out / "scenarios.json").read_text())["scenarios"]
     assert all(s["params"]["valve_flow_model"] == 1.0 for s in scenarios)
+    stops = {s["params"]["stop_stiffness_n_per_m"] > 0 for s in scenarios}
+    assert stops == {suite == "rig2"}  # rig v1: rigid stops; rig v2: a bumper on every plant
 
 
 @pytest.mark.parametrize(
     "extra, match",
-    [(["--suite", "v2"], "valid v1, rig"), (["--suite", "rig", "--grid", "load_mass_kg=0:1:2"], "rig preset")],
+    [(["--suite", "v2"], "valid v1, rig, rig2"), (["--suite", "rig", "--grid", "load_mass_kg=0:1:2"], "rig preset")],
 )
 def test_bad_suite_arguments_are_refused(extra, match, tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:

@@ -69,15 +69,16 @@ def test_merge_takes_each_scenarios_best_run_and_records_every_run(tmp_path):
         frontier.merge_runs([pb], suite)
 
 
-def test_the_rig_suite_gets_its_own_frontier_file(tmp_path, monkeypatch):
+@pytest.mark.parametrize("suite", ["rig", "rig2"])
+def test_each_rig_suite_gets_its_own_frontier_file(suite, tmp_path, monkeypatch):
     from pneumatic_gym.benchmark import frontier as F
-    from pneumatic_gym.benchmark.rig_suite import RIG_SUITE_VERSION
+    from pneumatic_gym.benchmark.rig_suite import RIG_SUITES
 
     monkeypatch.setattr(F, "FRONTIER_DIR", tmp_path)
-    rec = frontier.main([*TINY, "--n-steps", "10", "--suite", "rig", "--scenarios", "step-1/hard"])
-    path = tmp_path / "ServoPneumatic-v0-rig.json"
+    rec = frontier.main([*TINY, "--n-steps", "10", "--suite", suite, "--scenarios", "step-1/hard"])
+    path = tmp_path / f"ServoPneumatic-v0-{suite}.json"
     stored = json.loads(path.read_text())
-    assert stored["suite"] == "rig" and stored["suite_version"] == RIG_SUITE_VERSION == rec["suite_version"]
+    assert stored["suite"] == suite and stored["suite_version"] == RIG_SUITES[suite].version == rec["suite_version"]
     assert [r["scenario"] for r in stored["rows"]] == ["step-1/hard"]
 
 
