@@ -2,9 +2,10 @@
 # shipped residual recipe of ../ppo.yml, unchanged but for the plant and the baseline under it.
 # env_kwargs nominal_params/ranges "rig": randomized plants around the rig preset with every
 # rig-physics field drawn (the distribution cascade_rig and pid_rig were tuned on); the residual
-# sits on cascade_rig, built on the rig preset. 10 M env steps, not 24 M: six runs (3 seeds x 2
-# tasks) had to share this 2-core machine in one session, and a rig env step costs about twice a
-# v1 one (tube, ISO 6358 valves, coil and sensor lag); docs/training.md gives the times.
+# sits on cascade_rig, built on the rig preset. 10 M env steps (position) and 6 M (force), not
+# 24 M: six runs (3 seeds x 2 tasks) had to share this 2-core machine in one session, and a rig
+# env step costs about twice a v1 one (tube, ISO 6358 valves, coil and sensor lag);
+# docs/training.md gives the times.
 ServoPneumatic-v0:
   n_envs: 64
   total_timesteps: 10_000_000
@@ -30,7 +31,7 @@ ServoPneumatic-v0:
 
 ServoPneumaticForce-v0:
   n_envs: 64
-  total_timesteps: 10_000_000
+  total_timesteps: 6_000_000
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
   env_kwargs: {randomize: true, nominal_params: rig, ranges: rig, air_weight: 0.1, action_rate_weight: 0.02,
