@@ -482,7 +482,7 @@ def _rig(args: Args, result: dict, agents: list, env_id: str, n_steps: int, dt_s
     from pneumatic_gym.benchmark.scoring import run_benchmark, summarize
     from pneumatic_gym.envs import task_of
 
-    v1_rows = result["rows"]
+    v1_rows, v1 = result["rows"], {"aggregate": result["aggregate"], "strongest_baseline": result["strongest_baseline"]}
     d = RIG_SUITES[args.suite]
     scenarios = build_rig_suite(env_id, args.n_per_kind, args.n_random_plants, args.suite)
     rig = run_benchmark(agents, env_id, scenarios, n_steps, dt_s, progress=args.progress_bar)
@@ -511,18 +511,21 @@ def _rig(args: Args, result: dict, agents: list, env_id: str, n_steps: int, dt_s
         "table": sim_to_real_table(gap, task_of(env_id), d.version),
         "version": d.version,
         "suite": d.name,
+        "v1": v1,
     }
 
 
 def _write_rig(folder: Path, rig: dict) -> None:
-    """The rig run's additions: summary.json names the suite and carries the gap, report.md its table."""
+    """The rig run's additions: summary.json names the suite and carries the gap and suite v1's
+    aggregate (``suite_v1``), report.md the gap's table."""
     import json
 
     from pneumatic_gym.atomic import atomic_write_text
     from pneumatic_gym.benchmark.report import dump_json
 
     summary = json.loads((folder / "summary.json").read_text())
-    summary.update(suite=rig["suite"], suite_version=rig["version"], sim_to_real=rig["gap"])
+    # suite v1's own aggregate of the same run (every metric, v1's reference), beside the rig's
+    summary.update(suite=rig["suite"], suite_version=rig["version"], sim_to_real=rig["gap"], suite_v1=rig["v1"])
     atomic_write_text(folder / "summary.json", dump_json(summary))
     report = (folder / "report.md").read_text()
     atomic_write_text(folder / "report.md", report + "\n" + rig["table"] + "\n")

@@ -26,6 +26,8 @@ def test_rig_suite_run_writes_the_sim_to_real_gap(suite, version, tmp_path, caps
     gap = summary["sim_to_real"]["pid"]
     assert gap["rmse_rig"] > 0 and gap["rmse_v1"] > 0
     assert gap["rmse_ratio"] == pytest.approx(gap["rmse_rig"] / gap["rmse_v1"])
+    v1 = summary["suite_v1"]  # the same run's suite-v1 aggregate, every metric
+    assert v1["aggregate"]["pid"]["rmse"] == pytest.approx(gap["rmse_v1"]) and "settled_ss_error" in str(v1)
     assert "Sim-to-real gap" in (out / "report.md").read_text()
     scenarios = json.loads((out / "scenarios.json").read_text())["scenarios"]
     assert all(s["params"]["valve_flow_model"] == 1.0 for s in scenarios)
