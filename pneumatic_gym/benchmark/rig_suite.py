@@ -114,10 +114,14 @@ def rig_corner_params(nominal: ActuatorParams, ranges: RandomizationRanges, hard
     u = [float((name in _HARD_LOW) != hard) for name in RANDOMIZED_FIELDS]
     active = [n for n in RIG_FIELDS if getattr(ranges, n)[1] > getattr(ranges, n)[0]]
     u_rig = [float((name in _RIG_HARD_LOW) != hard) for name in active]
-    stops = [n for n in STOP_FIELDS if getattr(ranges, n)[1] > getattr(ranges, n)[0]]
-    u_stop = [float((name in _RIG_HARD_LOW) != hard) for name in stops]
-    rng = _SequenceRng(u, u_rig, *([u_stop] if stops and nominal.stop_stiffness_n_per_m > 0 else []))
-    return randomize_params(nominal, rng, ranges, contact=contact).to_dict()  # type: ignore[arg-type]  # duck-typed rng
+    p = randomize_params(nominal, _SequenceRng(u, u_rig), ranges, contact=contact)  # type: ignore[arg-type]  # duck-typed rng
+    u_stop = [
+        float((name in _RIG_HARD_LOW) != hard)
+        for name in STOP_FIELDS
+        if getattr(ranges, name)[1] > getattr(ranges, name)[0]
+    ]
+    stops = stop_draws(nominal, _SequenceRng(u_stop), ranges, p.piston_mass_kg + p.load_mass_kg)  # type: ignore[arg-type]
+    return p.replace(**stops).to_dict()
 
 
 def pinned_sensors(ranges: RandomizationRanges, plant: str) -> RandomizationRanges:
@@ -159,10 +163,9 @@ def build_rig_suite(
     plants.append(("hard", kw("hard"), rig_corner_params(nom, ranges, True, force), seed + 100))
     plants.append(("light", kw("light"), rig_corner_params(nom, ranges, False, force), seed + 1))
     # the stops come from their own stream, so the other draws stay rig v1's plant by plant
-    no_stops = dataclasses.replace(ranges, **{n: getattr(RandomizationRanges(), n) for n in STOP_FIELDS})
     prng, srng = np.random.default_rng(seed + 2), np.random.default_rng(seed + 3)
     for k in range(n_random_plants):
-        p = randomize_params(nom, prng, no_stops, contact=force)
+        p = randomize_params(nom, prng, ranges, contact=force)
         p = p.replace(**stop_draws(nom, srng, ranges, p.piston_mass_kg + p.load_mass_kg))
         plants.append((f"rand-{k}", kw("rand"), p.to_dict(), seed + 10 + k))
     return cross(refs, plants)

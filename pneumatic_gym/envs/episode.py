@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from ..params import ActuatorParams
-from .randomization import SensorModel, randomize_params, sample_sensor
+from .randomization import SensorModel, randomize_params, sample_sensor, stop_draws
 from .references import KINDS, sample_reference
 from .task import TaskSpec
 
@@ -103,7 +103,20 @@ def draw_episode(spec: TaskSpec, rng: np.random.Generator, opts: dict) -> Episod
         ref = np.concatenate([v, np.full(n - v.size, v[-1])])
         kind = "custom"
     noise = rng.standard_normal((spec.program_steps + 1, 5)) * sensor.noise_std()
+    if spec.randomize:  # the bumper last: every draw above is the profile's without stop ranges
+        params = _with_stops(params, nom, rng, spec, opts)
     return EpisodeDraw(params, sensor, float(x0), kind, ref, noise)
+
+
+def _with_stops(params: ActuatorParams, nom: ActuatorParams, rng, spec: TaskSpec, opts: dict) -> ActuatorParams:
+    """``params`` with the compliant stops drawn (none without stop ranges), unless the reset
+    pins a stop field (then the pinned stop stays whole: a drawn damping on a pinned rigid stop
+    would be invalid)."""
+    stops = stop_draws(nom, rng, spec.ranges, params.piston_mass_kg + params.load_mass_kg)
+    pinned = opts.get("params", {})
+    if not stops or any(k in pinned for k in ("stop_stiffness_n_per_m", "stop_damping_n_s_per_m")):
+        return params
+    return params.replace(**stops)
 
 
 def next_program(spec: TaskSpec, rng: np.random.Generator, last_ref: float, sensor: SensorModel):

@@ -9,7 +9,7 @@ exception are the sensor models (``SENSOR_MODEL_FIELDS``), drawn last and only w
 and the rig physics (``RIG_FIELDS``: tube bore, ISO 6358 critical ratios, coil lag, solenoid
 hysteresis, spool offset), drawn after the other parameters and only when a < b, so that their
 defaults leave the stream of earlier versions unchanged; the compliant end stops
-(``STOP_FIELDS``) come after them by the same rule. :meth:`RandomizationRanges.rig` is the
+(``STOP_FIELDS``) are an episode's very last draw, by the same rule. :meth:`RandomizationRanges.rig` is the
 profile around the ``rig`` preset (docs/results.md#rig-suite cites each range),
 :meth:`RandomizationRanges.rig2` the rig v2 profile around the ``rig2`` preset.
 """
@@ -41,9 +41,10 @@ RIG_OFFSET = ("spool_offset_m",)
 RIG_FIELDS = RIG_SCALE + RIG_OFFSET
 """Rig-physics ranges (ActuatorParams fields), drawn after ``RANDOMIZED_FIELDS`` in this order,
 only those with a < b; a degenerate range leaves the nominal value (no draw)."""
-STOP_FIELDS = ("stop_stiffness_n_per_m", "stop_damping_ratio")
-"""Compliant end-stop ranges (rig v2), drawn after ``RIG_FIELDS`` in this order, only those with
-a < b: the stiffness as a factor on the nominal k_hs, the damping as the ratio
+STOP_SCALE = ("stop_stiffness_n_per_m",)
+STOP_FIELDS = (*STOP_SCALE, "stop_damping_ratio")
+"""Compliant end-stop ranges (rig v2), drawn by :func:`stop_draws` as an episode's last draw, in
+this order, only those with a < b: the stiffness as a factor on the nominal k_hs, the damping as the ratio
 zeta = c_hs / (2 sqrt(k_hs M)) of the episode's moving mass M (piston plus drawn load), so that
 a heavier load keeps the bumper's restitution (docs/parameters.md#end-stops)."""
 
@@ -263,8 +264,7 @@ def randomize_params(
         for cd, c in ISO_CONDUCTANCE_OF.items():
             ch[c] = min(getattr(nominal, c) * factors[cd], PARAMETER_TABLE[c].hi)
     ch.update(_rig_draws(nominal, rng, ranges))
-    ch.update(stop_draws(nominal, rng, ranges, nominal.piston_mass_kg + ch["load_mass_kg"]))
-    return nominal.replace(**ch)
+    return nominal.replace(**ch)  # the compliant stops: stop_draws, the episode's last draw
 
 
 def _rig_draws(nominal: ActuatorParams, rng: np.random.Generator, ranges: RandomizationRanges) -> dict:
@@ -294,7 +294,10 @@ def _rig_draws(nominal: ActuatorParams, rng: np.random.Generator, ranges: Random
 def stop_draws(nominal: ActuatorParams, rng: np.random.Generator, ranges: RandomizationRanges, mass_kg: float) -> dict:
     """The compliant-stop fields of :data:`STOP_FIELDS` with a non-degenerate range (one uniform
     vector, none if no such range), on a nominal with compliant stops only (a rigid stop has no
-    stiffness to scale and takes no damping: then nothing is drawn)."""
+    stiffness to scale and takes no damping: then nothing is drawn); ``mass_kg``: the episode's
+    moving mass M, piston plus drawn load. The env draws them after everything else of an episode
+    (:func:`pneumatic_gym.envs.episode.draw_episode`), so that a profile with stop ranges draws
+    the same plant, sensors, start and noise as the one without them, plus a bumper."""
     active = [n for n in STOP_FIELDS if getattr(ranges, n)[1] > getattr(ranges, n)[0]]
     if not active or nominal.stop_stiffness_n_per_m == 0.0:
         return {}

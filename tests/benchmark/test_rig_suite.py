@@ -262,3 +262,19 @@ def test_rig_suite_v2_plants_press_into_their_bumpers():
     assert penetration > 0
     # static balance: the bumper's k x carries the net pressure force, up to the seal's friction
     assert abs(p.stop_stiffness_n_per_m * penetration - f_net) <= p.static_friction_n * 1.25
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_rig_suite_v2_episodes_pair_with_rig_v1s(env_id):
+    """Reset as the benchmark resets them, each rig v2 scenario starts where its rig v1 twin
+    does (same sensors, same first observation) on a plant that differs only by its bumper."""
+    r1, r2 = rig_suite.build_rig_suite(env_id), rig_suite.build_rig_suite(env_id, suite="rig2")
+    for a, b in zip(r1[::7], r2[::7]):
+        out = []
+        for sc in (a, b):
+            env = gym.make(env_id, **sc.episode.env_kwargs)
+            obs, info = env.reset(seed=sc.episode.seed, options=sc.episode.options)
+            out.append((obs, info["sensor"], env.unwrapped.params))
+            env.close()
+        assert np.array_equal(out[0][0], out[1][0]) and out[0][1] == out[1][1], b.name
+        assert out[0][2].stop_stiffness_n_per_m == 0.0 < out[1][2].stop_stiffness_n_per_m, b.name

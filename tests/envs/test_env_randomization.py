@@ -54,7 +54,7 @@ def test_every_range_is_commented_with_its_mode():
         line = next(ln for ln in src.splitlines() if ln.strip().startswith(f.name + ":"))
         assert re.search(r"# [=*+]U[{(]", line), line
         mode = re.search(r"# ([=*+])U", line).group(1)
-        if f.name in R.SCALE + R.RIG_SCALE:
+        if f.name in R.SCALE + R.RIG_SCALE + R.STOP_SCALE:
             assert mode == "*", f.name
         elif f.name in R.OFFSET + R.CONTACT_OFFSET + R.RIG_OFFSET:
             assert mode == "+", f.name

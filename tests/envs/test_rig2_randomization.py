@@ -1,6 +1,6 @@
 """The rig v2 distribution: the ``rig2`` preset is the rig preset with a bumper whose numbers are
 those of its sources; ``RandomizationRanges.rig2()`` draws the bumper's stiffness and damping
-ratio, and nothing else changes the rng stream of earlier profiles."""
+ratio as the episode's last draw, so nothing else of an episode changes."""
 
 import math
 import warnings
@@ -29,37 +29,64 @@ def test_rig2_preset_is_the_rig_with_a_polyurethane_bumper():
     assert ActuatorParams.provenance("rig2")["stop_stiffness_n_per_m"]["source"] == "assumed"
 
 
-@pytest.mark.parametrize("nominal", [RIG, RIG2])
-def test_profiles_without_stop_ranges_draw_as_before(nominal):
-    """The rig profile on either preset consumes exactly rig v1's draws and leaves the stops."""
-    a, b = np.random.default_rng(9), np.random.default_rng(9)
-    p = R.randomize_params(nominal, a, R.RandomizationRanges.rig(), contact=False)
-    R.randomize_params(RIG, b, R.RandomizationRanges.rig(), contact=False)
-    assert a.uniform() == b.uniform()
-    assert p.stop_stiffness_n_per_m == nominal.stop_stiffness_n_per_m
-    assert p.stop_damping_n_s_per_m == nominal.stop_damping_n_s_per_m
+def _reset(nominal: str, ranges: str, seed: int, env_id: str = "ServoPneumatic-v0"):
+    env = gym.make(env_id, nominal_params=nominal, ranges=ranges)
+    obs, info = env.reset(seed=seed)
+    out = (obs, info["sensor"], env.unwrapped.params)
+    env.close()
+    return out
+
+
+@pytest.mark.parametrize("env_id", ["ServoPneumatic-v0", "ServoPneumaticForce-v0"])
+def test_the_bumper_is_the_last_draw(env_id):
+    """On the rig2 preset, the rig2 profile draws what the rig profile draws (plant, sensors,
+    start, first observation), plus a bumper: the stops are the episode's last draw."""
+    for seed in range(4):
+        o1, s1, p1 = _reset("rig2", "rig", seed, env_id)
+        o2, s2, p2 = _reset("rig2", "rig2", seed, env_id)
+        assert np.array_equal(o1, o2) and s1 == s2
+        stops = ("stop_stiffness_n_per_m", "stop_damping_n_s_per_m")
+        assert {k: v for k, v in p1.to_dict().items() if k not in stops} == {
+            k: v for k, v in p2.to_dict().items() if k not in stops
+        }
+        assert (p1.stop_stiffness_n_per_m, p1.stop_damping_n_s_per_m) == (5e5, 60.0)  # the preset's, undrawn
+        assert p2.stop_stiffness_n_per_m != 5e5
 
 
 def test_rigid_nominal_takes_no_stop_draw():
     """A rigid stop has no stiffness to scale: the rig2 ranges draw nothing on the rig v1 preset."""
-    a, b = np.random.default_rng(2), np.random.default_rng(2)
-    p = R.randomize_params(RIG, a, R.RandomizationRanges.rig2(), contact=False)
-    R.randomize_params(RIG, b, R.RandomizationRanges.rig(), contact=False)
-    assert a.uniform() == b.uniform() and p.stop_stiffness_n_per_m == 0.0 and p.stop_damping_n_s_per_m == 0.0
+    for seed in range(3):
+        o1, s1, p1 = _reset("rig", "rig", seed)
+        o2, s2, p2 = _reset("rig", "rig2", seed)
+        assert np.array_equal(o1, o2) and s1 == s2 and p1 == p2 and p2.stop_stiffness_n_per_m == 0.0
 
 
 def test_rig2_draws_follow_the_drawn_mass():
     """k_hs = 5e5 x U(0.4, 4); c_hs = 2 zeta sqrt(k_hs M) with zeta in [0.07, 0.22] of the episode's mass."""
-    rng, ranges = np.random.default_rng(0), R.RandomizationRanges.rig2()
+    env = gym.make("ServoPneumatic-v0", nominal_params="rig2", ranges="rig2")
     zetas, ks = [], []
-    for _ in range(300):
-        p = R.randomize_params(RIG2, rng, ranges, contact=False)
+    for seed in range(200):
+        env.reset(seed=seed)
+        p = env.unwrapped.params
         m = p.piston_mass_kg + p.load_mass_kg
         ks.append(p.stop_stiffness_n_per_m)
         zetas.append(p.stop_damping_n_s_per_m / (2 * math.sqrt(p.stop_stiffness_n_per_m * m)))
+    env.close()
     assert 2e5 * (1 - 1e-12) <= min(ks) and max(ks) <= 2e6 * (1 + 1e-12)
     assert 0.07 - 1e-12 <= min(zetas) and max(zetas) <= 0.22 + 1e-12
     assert max(ks) > 1.5e6 and min(ks) < 4e5 and max(zetas) > 0.2 and min(zetas) < 0.09  # the box is covered
+
+
+def test_stop_draws_alone():
+    """stop_draws: nothing without stop ranges or on a rigid stop; else the closed forms above."""
+    rng = np.random.default_rng(0)
+    assert R.stop_draws(RIG2, rng, R.RandomizationRanges.rig(), 0.5) == {}
+    assert R.stop_draws(RIG, rng, R.RandomizationRanges.rig2(), 0.5) == {}
+    d = R.stop_draws(RIG2, np.random.default_rng(1), R.RandomizationRanges.rig2(), 0.5)
+    u = np.random.default_rng(1).uniform(size=2)
+    assert d["stop_stiffness_n_per_m"] == pytest.approx(5e5 * (0.4 + 3.6 * u[0]))
+    zeta = 0.07 + 0.15 * u[1]
+    assert d["stop_damping_n_s_per_m"] == pytest.approx(2 * zeta * math.sqrt(d["stop_stiffness_n_per_m"] * 0.5))
 
 
 def test_bad_stop_ranges_are_refused_by_name():
