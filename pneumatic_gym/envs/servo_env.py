@@ -126,7 +126,7 @@ class ServoPneumaticEnv(gym.Env):
     | sim_dt_s | float | 0.0001 | integration step (s); n_substeps = control_dt_s / sim_dt_s |
     | max_current_a | float | 0.5 | current at action +-1 (A) |
     | randomize | bool | True | domain randomization; False = nominal, noiseless, no latency |
-    | ranges | RandomizationRanges | RandomizationRanges() | randomization ranges, or a profile name: "default", "rig" |
+    | ranges | RandomizationRanges | RandomizationRanges() | randomization ranges, or a profile name: "default", "rig", "rig2" |
     | reference | ReferenceConfig | ReferenceConfig() | reference generator ranges and kinds |
     | reference_duration_s | float | 2.0 | length of one reference program (s) |
     | preview_steps | tuple[int, ...] | (10, 20, 50) | reference preview offsets (control steps) |
@@ -144,7 +144,7 @@ class ServoPneumaticEnv(gym.Env):
     | include_temperatures | bool | False | observe the chamber temperatures |
     | include_spools | bool | False | observe the spool positions |
     | include_privileged | bool | False | observe the randomized parameters (asymmetric critic) |
-    | nominal_params | ActuatorParams \| None | None | nominal actuator, or a preset name ("paper", "rig"); None = ActuatorParams.paper() |
+    | nominal_params | ActuatorParams \| None | None | nominal actuator, or a preset name ("paper", "rig", "rig2"); None = ActuatorParams.paper() |
     | cost_limits | Limits \| None | None | safety cost in info ("cost", "cost_<part>"): None = off; True = Limits of the nominal actuator; a Limits, a dict of limits or a limits file |
     | render_mode | str \| None | None | "rgb_array", "rgb_array_list" or "human" (single env) |
 

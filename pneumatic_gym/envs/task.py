@@ -128,7 +128,7 @@ class TaskSpec:
     max_current_a: float = _arg(MAX_CURRENT_A, "current at action +-1 (A)")
     randomize: bool = _arg(True, "domain randomization; False = nominal, noiseless, no latency")
     ranges: RandomizationRanges = _arg(
-        None, 'randomization ranges, or a profile name: "default", "rig"', factory=RandomizationRanges
+        None, 'randomization ranges, or a profile name: "default", "rig", "rig2"', factory=RandomizationRanges
     )
     reference: ReferenceConfig = _arg(None, "reference generator ranges and kinds", factory=ReferenceConfig)
     reference_duration_s: float = _arg(2.0, "length of one reference program (s)")
@@ -148,7 +148,7 @@ class TaskSpec:
     include_spools: bool = _arg(False, "observe the spool positions")
     include_privileged: bool = _arg(False, "observe the randomized parameters (asymmetric critic)")
     nominal_params: ActuatorParams | None = _arg(
-        None, 'nominal actuator, or a preset name ("paper", "rig"); None = ActuatorParams.paper()'
+        None, 'nominal actuator, or a preset name ("paper", "rig", "rig2"); None = ActuatorParams.paper()'
     )
     cost_limits: Limits | None = _arg(
         None,
