@@ -21,10 +21,11 @@ def test_env_registry_round_trips():
 
 
 def test_every_parameter_range_is_drawn():
-    """A range of RandomizationRanges that names an ActuatorParams field is drawn by randomize_params."""
+    """A range of RandomizationRanges that names an ActuatorParams field is drawn by randomize_params
+    (or, for the compliant stop's stiffness, by stop_draws, an episode's last draw)."""
     param_fields = set(ActuatorParams.field_names())
     ranged = {f.name for f in fields(R.RandomizationRanges)} & param_fields
-    assert set(R.RANDOMIZED_FIELDS) | set(R.RIG_FIELDS) == ranged  # the rig physics only when a < b
+    assert set(R.RANDOMIZED_FIELDS) | set(R.RIG_FIELDS) | set(R.STOP_SCALE) == ranged  # rig, stops: only when a < b
     assert not set(R.RANDOMIZED_FIELDS) & set(R.RIG_FIELDS)
     assert len(R.RANDOMIZED_FIELDS) == len(set(R.RANDOMIZED_FIELDS))
 
@@ -37,7 +38,8 @@ def test_soak_and_suite_lists_come_from_the_randomization():
         assert lo <= 1.0 <= hi, name
     src = inspect.getsource(R.RandomizationRanges)  # the fields declared as scale draws, *U(a,b)
     declared = set(re.findall(r"^\s+(\w+): tuple = .*# \*U\(a,b\)", src, re.M))
-    assert declared == set(SCALED) | set(R.RIG_SCALE)  # --widen leaves the rig ranges (off by default) alone
+    # --widen leaves the rig and stop ranges (off by default) alone
+    assert declared == set(SCALED) | set(R.RIG_SCALE) | set(R.STOP_SCALE)
     assert set(_HARD_LOW) <= set(R.RANDOMIZED_FIELDS)
 
 

@@ -158,7 +158,7 @@ def test_missing_fields_come_from_the_named_preset(tmp_path):
     q = ActuatorParams.load(_write(tmp_path, {"preset": "paper", "load_mass_kg": 2.0}))
     assert q == paper.replace(load_mass_kg=2.0)
     assert q.stroke_m == paper.stroke_m != ActuatorParams().stroke_m  # the preset's, not the class default
-    with pytest.raises(ValueError, match=r"preset = 'nope': unknown preset; valid \['paper', 'rig'\]"):
+    with pytest.raises(ValueError, match=r"preset = 'nope': unknown preset; valid \['paper', 'rig', 'rig2'\]"):
         ActuatorParams.load(_write(tmp_path, {"preset": "nope"}))
 
 

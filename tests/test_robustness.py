@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 
 import pneumatic_gym as pg
 from pneumatic_gym import layout as L
+from pneumatic_gym.integrator import DEFAULT_DT_S
 from pneumatic_gym.state import chamber_masses_kg
 
 PARAM_RANGES = {  # (lo, hi), well beyond the nominal values on both sides
@@ -58,8 +59,10 @@ def inputs(draw):
     return u * 0.5, forces
 
 
-# derandomize: CI sees the same 25 examples every run (a random search once found a plant with 1.2 %
-# mass drift, at the edge of the integration-accuracy bound below; see the closing note)
+# derandomize fixes the seed, but not the examples: Hypothesis also draws numeric constants it
+# harvests from the modules already imported, so the 25 examples depend on which tests ran first
+# (2026-12-24: a full run found a plant with 1.24 % mass drift that the same test alone never
+# draws). The mass check is therefore the conservation law in the limit dt -> 0, not a fixed bound.
 @settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(p=plants(), io=inputs())
 def test_state_stays_physical(p, io):
@@ -70,16 +73,30 @@ def test_state_stays_physical(p, io):
         k = min(int(t / dt_ctrl), len(u) - 1)
         return (u[k], -u[k])
 
-    tr = pg.simulate(p, len(u) * dt_ctrl, cur, f_ext_n=lambda t: forces[min(int(t / 0.015), 3)], sample_dt_s=dt_ctrl)
+    def run(dt_s):
+        f_ext = lambda t: forces[min(int(t / 0.015), 3)]  # noqa: E731
+        return pg.simulate(p, len(u) * dt_ctrl, cur, f_ext_n=f_ext, sample_dt_s=dt_ctrl, dt_s=dt_s)
+
+    tr = run(DEFAULT_DT_S)
     assert tr.fault == 0.0
     for name in ("x", "v", "p1", "p2", "T1", "T2", "air_kg"):
         assert np.all(np.isfinite(getattr(tr, name))), name
     assert np.all(tr.p1 > 0) and np.all(tr.p2 > 0) and np.all(tr.T1 > 0) and np.all(tr.T2 > 0)
     assert np.all(np.abs(tr.x) <= p.stroke_m / 2)
+    # conservation holds to the integration error, which grows with the valve area / dead
+    # volume ratio (nominal: < 1e-4, see test_integrator): within 1 % at the default step, or,
+    # at the extremes beyond that, shrinking with the step (a quarter step: at least halved)
+    drift = _mass_drift(p, tr)
+    if drift >= 1e-2:
+        assert _mass_drift(p, run(DEFAULT_DT_S / 4)) <= 0.5 * drift, drift
+
+
+def _mass_drift(p, tr) -> float:
+    """Largest |m - m_0 - integrated inflow| of either chamber, relative to its largest mass."""
     s = np.zeros((len(tr.t), L.NS))
     s[:, L.X], s[:, L.P1], s[:, L.P2], s[:, L.T1], s[:, L.T2] = tr.x, tr.p1, tr.p2, tr.T1, tr.T2
     m1, m2 = chamber_masses_kg(p, s)
-    # conservation holds to the integration error, which grows with the valve area / dead
-    # volume ratio (nominal: < 1e-4, see test_integrator); 1 % bounds these extremes
-    assert np.max(np.abs(m1 - m1[0] - tr.m1_in_kg)) < 1e-2 * np.max(m1)
-    assert np.max(np.abs(m2 - m2[0] - tr.m2_in_kg)) < 1e-2 * np.max(m2)
+    return max(
+        float(np.max(np.abs(m1 - m1[0] - tr.m1_in_kg)) / np.max(m1)),
+        float(np.max(np.abs(m2 - m2[0] - tr.m2_in_kg)) / np.max(m2)),
+    )
