@@ -11,19 +11,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import gymnasium as gym
-import numpy as np
-
 from pneumatic_gym import cli
-from pneumatic_gym.benchmark.metrics import itae
-from pneumatic_gym.benchmark.rollout import kinds_in_turn, rollout
+from pneumatic_gym.benchmark.rollout import kinds_in_turn
 from pneumatic_gym.envs import task_of
-from pneumatic_gym.rl.hpsearch import validation_seeds
+from pneumatic_gym.rl.hpsearch import VALIDATION, episode_scores, validation_seeds
 from pneumatic_gym.rl.loading import load_agent
 from pneumatic_gym.rl.training import read_config
-
-VALIDATION = {"seed": 5000, "episodes": 48}
-"""The policies' validation episodes (docs/training.md, docs/distributed.md)."""
 
 
 @dataclass
@@ -36,21 +29,6 @@ class Args:
     """comma-separated baseline names scored on the same episodes (e.g. cascade_rig)"""
     n_steps: int = 2000
     """control steps per episode (the registered episode length)"""
-
-
-def score(agent, env_id: str, episodes, n_steps: int) -> dict[str, float]:
-    """Mean ITAE and RMSE (SI) and the fault count over ``episodes``."""
-    key = "force_n" if task_of(env_id) == "force" else "x_m"
-    env = gym.make(env_id, **episodes[0].env_kwargs)
-    dt = float(env.unwrapped.control_dt_s)  # type: ignore[attr-defined]
-    env.close()
-    traces = rollout(agent, env_id, episodes, n_steps)
-    errs = [tr["ref"] - tr[key] for tr in traces]
-    return {
-        "itae": float(np.mean([itae(e, dt) for e in errs])),
-        "rmse": float(np.mean([np.sqrt(np.mean(e**2)) for e in errs])),
-        "faults": float(sum(bool(tr["fault"]) for tr in traces)),
-    }
 
 
 def validate(args: Args) -> dict[str, dict[str, float]]:
@@ -71,7 +49,7 @@ def validate(args: Args) -> dict[str, dict[str, float]]:
     out = {}
     print(f"| agent | val ITAE [{unit} s²] | val RMSE [{unit}] | faults |\n|---|---|---|---|")
     for name, agent in agents:
-        s = out[name] = score(agent, env_id, episodes, args.n_steps)
+        s = out[name] = episode_scores(agent, env_id, episodes, args.n_steps)
         print(f"| `{name}` | {s['itae'] * scale:.3g} | {s['rmse'] * scale:.3g} | {s['faults']:.0f} |")
     best = min(args.runs, key=lambda r: out[r]["itae"])
     print(f"ships (lowest validation ITAE): {best}")

@@ -98,6 +98,10 @@ class Args:
                 raise ValueError(f"--{k.replace('_', '-')} = {v}: must be >= 1")
 
 
+VALIDATION = {"seed": 5000, "episodes": 48}
+"""The policies' validation episodes: reset seeds 5000-5047 of the training distribution."""
+
+
 def load_search(path: Path | str, env_id: str) -> dict[str, Any]:
     """The section ``env_id`` of a search file, checked, with ``base`` read into ``hp``."""
     path = Path(path)
@@ -119,7 +123,7 @@ def load_search(path: Path | str, env_id: str) -> dict[str, Any]:
         if kind != "choice" and (len(vals) != 2 or not vals[0] < vals[1]):
             raise ConfigError(f"{path}[{env_id}]: space.{name}.{kind} = {vals!r}; expected [lo, hi] with lo < hi")
     sec["base_path"] = str((path.parent / sec["base"]).resolve())
-    sec.setdefault("validation", {"seed": 5000, "episodes": 48})
+    sec.setdefault("validation", dict(VALIDATION))
     sec.setdefault("scheduler", {"name": "asha", "grace_period": 2, "reduction_factor": 2})
     sec.setdefault("num_samples", 8)
     return sec
@@ -165,12 +169,6 @@ def validation_episodes(env_id: str, hp: dict, val_seeds: list[int]):
 def validation_score(model, env_id: str, hp: dict, episodes, n_steps: int) -> dict:
     """Mean ITAE and RMSE (SI) of the model's deterministic policy, behind the training
     normalizer and the residual's baseline as evaluate.py would run it."""
-    import gymnasium as gym
-    import numpy as np
-
-    from pneumatic_gym.benchmark.metrics import itae
-    from pneumatic_gym.benchmark.rollout import rollout
-    from pneumatic_gym.envs import task_of
     from pneumatic_gym.rl.loading import NormalizedModel
 
     agent: Any = NormalizedModel(model, model.get_env())
@@ -178,6 +176,19 @@ def validation_score(model, env_id: str, hp: dict, episodes, n_steps: int) -> di
         from pneumatic_gym.rl.residual import wrap_residual
 
         agent = wrap_residual(agent, hp["residual"], env_id, episodes[0].env_kwargs.get("nominal_params"))
+    s = episode_scores(agent, env_id, episodes, n_steps)
+    return {METRIC: s["itae"], "val_rmse": s["rmse"], "val_faults": int(s["faults"])}
+
+
+def episode_scores(agent, env_id: str, episodes, n_steps: int) -> dict[str, float]:
+    """Mean ITAE and RMSE (SI) and the fault count of ``agent`` (SB3's predict) over ``episodes``."""
+    import gymnasium as gym
+    import numpy as np
+
+    from pneumatic_gym.benchmark.metrics import itae
+    from pneumatic_gym.benchmark.rollout import rollout
+    from pneumatic_gym.envs import task_of
+
     key = "force_n" if task_of(env_id) == "force" else "x_m"
     env = gym.make(env_id, **episodes[0].env_kwargs)
     dt = float(env.unwrapped.control_dt_s)  # type: ignore[attr-defined]
@@ -188,7 +199,7 @@ def validation_score(model, env_id: str, hp: dict, episodes, n_steps: int) -> di
         vals.append(itae(e, dt))
         rmse.append(float(np.sqrt(np.mean(e**2))))
         faults += bool(tr["fault"])
-    return {METRIC: float(np.mean(vals)), "val_rmse": float(np.mean(rmse)), "val_faults": faults}
+    return {"itae": float(np.mean(vals)), "rmse": float(np.mean(rmse)), "faults": float(faults)}
 
 
 def _report_callback(env_id: str, hp: dict, episodes, n_steps: int, every: int):
