@@ -57,8 +57,10 @@ class Args:
     """control steps each candidate goes on with the cascade alone after its horizon (cost-to-go)"""
     update: str = "mppi"
     """plan update: mppi (weighted mean) or best (the lowest-cost candidate)"""
+    replan_steps: int = 1
+    """control steps between plans (in between, the last plan goes on): divides the cost"""
     base: str = "cascade"
-    """warm start: cascade (residuals on the tuned cascade) or none"""
+    """warm start: cascade (residuals on the tuned cascade), cascade_rig (on the cascade tuned on the rig plants: the rig suites' strongest baseline) or none"""
     gap_cost: bool = False
     """force task: out of contact, cost the contact spring's force at the gap (a plan sees the way to the wall)"""
     seed: int = 0
@@ -99,6 +101,7 @@ class Args:
             update=self.update,
             bang_steps=tuple(int(k) for k in (self.bang_steps or "").split(",") if k.strip()),
             gap_cost=self.gap_cost,
+            replan_steps=self.replan_steps,
         )
 
 
@@ -146,12 +149,14 @@ def oracle_label(settings) -> str:
     extra = [f"then {settings.tail_steps} steps of cascade alone"] if settings.tail_steps else []
     extra += [f"bang candidates of {','.join(map(str, settings.bang_steps))} steps"] if settings.bang_steps else []
     extra += ["out of contact the spring's force at the gap costed"] if settings.gap_cost else []
+    replan = getattr(settings, "replan_steps", 1)
+    extra += [f"a new plan every {replan} control steps"] if replan > 1 else []
     update = "the best candidate" if settings.update == "best" else "the cost-weighted mean (MPPI)"
     return (
         f"receding-horizon sampling oracle on the true plant, state and reference: {settings.samples} candidates x "
         f"{settings.horizon_steps} steps per control step"
         + "".join(f", {e}" for e in extra)
-        + f", residuals on the {settings.base}" * (settings.base == "cascade")
+        + f", residuals on the {settings.base}" * (settings.base != "none")
         + f", applying {update}"
     )
 

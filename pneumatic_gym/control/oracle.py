@@ -48,7 +48,7 @@ class OracleSettings:
     braking rarely reach"""
     tail_steps: int = 0
     """control steps each candidate goes on with the cascade alone after its horizon (their cost
-    counts: the base's cost-to-go; needs base = "cascade")"""
+    counts: the base's cost-to-go; needs a cascade base)"""
     update: str = "mppi"
     """how the plan is updated: "mppi" (cost-weighted mean of the candidates) or "best" (the
     lowest-cost candidate, so the executed plan never costs more over its horizon than the
@@ -58,7 +58,9 @@ class OracleSettings:
     base: str = "cascade"
     """"cascade": candidates are residuals on the cascade run on the true state, with its
     tuned gains and the episode's true plant constants (warm start: the plain cascade is a
-    candidate); "none": candidates are the actions themselves"""
+    candidate); "cascade_rig": the same with the gains tuned on the rig training plants (the
+    strongest baseline of the rig suites, so the oracle starts from it there); "none":
+    candidates are the actions themselves"""
     error_scale: float = 1e-3
     """tracking error that costs 1 per step (m or N); 1 mm for position"""
     w_rate: float = 0.02
@@ -72,11 +74,15 @@ class OracleSettings:
     when neither it nor its tail reaches the wall within the look-ahead (on a slow plant far from
     the wall every candidate otherwise costs the same and the plan drifts); in contact the
     error is the true one. Position task: no effect"""
+    replan_steps: int = 1
+    """control steps between plans: in between, the last plan's next action is applied (the
+    residual on the shadow cascade, which still closes the loop on the true state every step),
+    so the planning cost falls by this factor; 1: a plan every step"""
     parallel: bool = False
     """spread the candidates over the cores (prange); the serial kernel suits one process per core"""
 
     def __post_init__(self):
-        for name in ("horizon_steps", "knot_steps", "samples"):
+        for name in ("horizon_steps", "knot_steps", "samples", "replan_steps"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f"OracleSettings.{name} = {v!r} must be an integer >= 1")
@@ -89,12 +95,14 @@ class OracleSettings:
             )
         if isinstance(self.tail_steps, bool) or not isinstance(self.tail_steps, int) or self.tail_steps < 0:
             raise ValueError(f"OracleSettings.tail_steps = {self.tail_steps!r} must be an integer >= 0")
-        if self.tail_steps and self.base != "cascade":
-            raise ValueError("OracleSettings.tail_steps needs base = 'cascade' (the tail runs the base alone)")
+        if self.tail_steps and self.base not in CASCADE_BASES:
+            raise ValueError(
+                f"OracleSettings.tail_steps needs a cascade base {CASCADE_BASES} (the tail runs the base alone)"
+            )
         if self.update not in ("mppi", "best"):
             raise ValueError(f"OracleSettings.update = {self.update!r}: choose 'mppi' or 'best'")
-        if self.base not in ("cascade", "none"):
-            raise ValueError(f"OracleSettings.base = {self.base!r}: choose 'cascade' or 'none'")
+        if self.base not in (*CASCADE_BASES, "none"):
+            raise ValueError(f"OracleSettings.base = {self.base!r}: choose one of {[*CASCADE_BASES, 'none']}")
         for name in ("noise_std", "fine_noise_std", "temperature", "error_scale", "air_scale_kg"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0):
@@ -108,6 +116,9 @@ class OracleSettings:
         return asdict(self)
 
 
+CASCADE_BASES = ("cascade", "cascade_rig")
+"""The baselines (:data:`~pneumatic_gym.control.baselines.BASELINES`) the oracle can plan residuals on."""
+
 N_FIXED = 2
 """Deterministic candidates: the previous plan shifted by one step, and zero (with the
 cascade base: the plain cascade; without: both valves held at zero current)."""
@@ -117,8 +128,8 @@ class OraclePlanner:
     """MPPI over one env's plant; :meth:`act` returns the next action (normalized, clipped)."""
 
     def __init__(self, settings: OracleSettings, seed: int, base: tuple | None = None):
-        """``base``: (gains vector, preview offsets) of the cascade when ``settings.base`` is
-        "cascade"; its plant constants are set per episode (:meth:`reset`)."""
+        """``base``: (gains vector, preview offsets) of the cascade when ``settings.base`` is a
+        cascade; its plant constants are set per episode (:meth:`reset`)."""
         self.s = settings
         self.rng = np.random.default_rng(seed)
         h = settings.horizon_steps
@@ -139,9 +150,9 @@ class OraclePlanner:
                 float(settings.gap_cost),
             ]
         )
-        self.use_base = settings.base == "cascade"
+        self.use_base = settings.base in CASCADE_BASES
         if self.use_base and base is None:
-            raise ValueError("OracleSettings.base = 'cascade' needs the cascade's gains and preview offsets")
+            raise ValueError(f"OracleSettings.base = {settings.base!r} needs the cascade's gains and preview offsets")
         g, offsets = base if base is not None else (np.zeros(CK.NG), np.zeros(0, dtype=np.int64))
         self.g, self.offsets = np.asarray(g, dtype=float), np.asarray(offsets, dtype=np.int64)
         self.c = np.zeros(CK.NC)
@@ -149,12 +160,14 @@ class OraclePlanner:
         self._meas = np.zeros((1, CK.M_PREVIEW + len(self.offsets)))
         self._act = np.zeros((1, 2))
         self.plans = 0
+        self._step = 0  # control steps since the episode's start (replan_steps)
 
     def reset(self, constants: np.ndarray | None = None) -> None:
         """A new episode: the plan and the cascade state restart; ``constants``: the cascade's
         plant constants of the episode's true plant."""
         self.mean[:] = 0.0
         self.st[:] = 0.0
+        self._step = 0
         if constants is not None:
             self.c = np.asarray(constants, dtype=float)
 
@@ -178,8 +191,8 @@ class OraclePlanner:
         if not self.use_base:
             np.clip(seqs, -1.0, 1.0, out=seqs)
 
-    def act(self, view) -> np.ndarray:
-        """Plan from ``view`` (:class:`~pneumatic_gym.envs.batch.PlantView`); the action to apply."""
+    def _plan(self, view) -> np.ndarray:
+        """The new plan: the lowest-cost candidate or the MPPI mean of them."""
         self._candidates()
         fn = OK.plan_costs_parallel if self.s.parallel else OK.plan_costs_serial
         plant = (view.state, view.hist, view.prm, view.ring)
@@ -188,15 +201,22 @@ class OraclePlanner:
         fn(self.seqs, plant, view.diag, view.refs, view.ref_index, cfg, self.w, base, self.costs)
         c = self.costs
         if self.s.update == "best":
-            plan = self.seqs[int(np.argmin(c))].copy()
-        else:
-            best = float(c.min())
-            spread = float(np.mean(c) - best)
-            lam = self.s.temperature * spread if spread > 0 else 1.0
-            wts = np.exp(-(c - best) / lam)
-            wts /= wts.sum()
-            plan = np.tensordot(wts, self.seqs, axes=1)
-        self.plans += 1
+            return self.seqs[int(np.argmin(c))].copy()
+        best = float(c.min())
+        spread = float(np.mean(c) - best)
+        lam = self.s.temperature * spread if spread > 0 else 1.0
+        wts = np.exp(-(c - best) / lam)
+        wts /= wts.sum()
+        return np.tensordot(wts, self.seqs, axes=1)
+
+    def act(self, view) -> np.ndarray:
+        """Plan from ``view`` (:class:`~pneumatic_gym.envs.batch.PlantView`); the action to apply."""
+        if self._step % self.s.replan_steps == 0:
+            plan = self._plan(view)
+            self.plans += 1
+        else:  # between plans: the last plan goes on (its shifted copy)
+            plan = self.mean.copy()
+        self._step += 1
         self.mean[:-1] = plan[1:]
         self.mean[-1] = plan[-1]
         b = np.zeros(2)
@@ -219,11 +239,11 @@ class OracleAgent:
         self.envs = [e.unwrapped for e in envs]
         seeds = range(len(self.envs)) if seeds is None else seeds
         base = None
-        if self.settings.base == "cascade":
+        if self.settings.base in CASCADE_BASES:
             from .baselines import BASELINES
             from .pid import registered_env_id
 
-            gains = BASELINES["cascade"].gains(env_id or registered_env_id(envs[0]))
+            gains = BASELINES[self.settings.base].gains(env_id or registered_env_id(envs[0]))
             base = (gains.vector(), self.envs[0].spec_task.preview_steps)
         self.planners = [OraclePlanner(self.settings, int(s), base) for s in seeds]
         if len(self.planners) != len(self.envs):
@@ -243,7 +263,7 @@ class OracleAgent:
             fresh |= np.asarray(episode_start, dtype=bool).reshape(n)
         for p, e, f in zip(self.planners, self.envs, fresh):
             if f:
-                p.reset(self._constants(e) if self.settings.base == "cascade" else None)
+                p.reset(self._constants(e) if self.settings.base in CASCADE_BASES else None)
         self._fresh[:] = False
         act = np.stack([p.act(e.plant_view()) for p, e in zip(self.planners, self.envs)]).astype(np.float32)
         return act, None

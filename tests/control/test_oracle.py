@@ -144,7 +144,7 @@ def test_bad_settings_name_the_field(bad):
 
 
 def test_a_tail_needs_the_cascade_base():
-    with pytest.raises(ValueError, match="tail_steps needs base"):
+    with pytest.raises(ValueError, match="tail_steps needs a cascade base"):
         OracleSettings(tail_steps=10, base="none")
 
 
