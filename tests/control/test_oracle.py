@@ -36,11 +36,17 @@ def _episode(kind="step"):
     return Episode({"randomize": False}, 3, {"reference": {"kind": kind}, "x0_m": 0.0})
 
 
-@pytest.mark.parametrize("randomize", [False, True])
-def test_the_plan_predicts_the_env_exactly(randomize):
+@pytest.mark.parametrize(
+    "kwargs",
+    [{"randomize": False}, {"randomize": True}, {"randomize": True, "nominal_params": "rig", "ranges": "rig"}],
+    ids=["nominal", "randomized", "rig"],
+)
+def test_the_plan_predicts_the_env_exactly(kwargs):
     """Cost of a random sequence from the kernel == the same cost from the env's infos, with a
-    randomized plant (latency, pipe, noise drawn) too: the prediction has no model error."""
-    env = gym.make(ENV, randomize=randomize)
+    randomized plant (latency, pipe, noise drawn) too, and a rig plant (ISO 6358 valves, tube
+    line, coil lag, hysteresis, spool offset, encoder, pressure lag): the prediction has no
+    model error."""
+    env = gym.make(ENV, **kwargs)
     env.reset(seed=5, options={"reference": {"kind": "sine"}})
     u = env.unwrapped
     for a in ([0.3, -0.3], [0.5, -0.2], [0.1, 0.4]):  # fill the latency ring with something
@@ -49,7 +55,7 @@ def test_the_plan_predicts_the_env_exactly(randomize):
     rng = np.random.default_rng(0)
     seq = rng.uniform(-1.2, 1.2, (25, 2)).astype(np.float32).astype(np.float64)  # what the env receives
     e_scale, w_rate = 1e-3, 0.1
-    w = np.array([e_scale, w_rate, 0.0, 1.0, 0.0])
+    w = np.array([e_scale, w_rate, 0.0, 1.0, 0.0, 0.0])
     plant = (v.state, v.hist, v.prm, v.ring)
     cfg = (v.head, v.latency_steps, v.max_current_a, v.sim_dt_s, v.n_substeps, v.force_task)
     base = (False, np.zeros((1, 30)), np.zeros(26), np.zeros(40), np.zeros(0, dtype=np.int64))
@@ -97,9 +103,10 @@ def test_the_gap_cost_is_the_contact_springs_force_out_of_contact():
 
 
 TAIL = OracleSettings(samples=8, horizon_steps=12, knot_steps=4, tail_steps=20, update="best", bang_steps=(5,))
+REPLAN = OracleSettings(samples=8, horizon_steps=12, knot_steps=4, tail_steps=20, update="best", replan_steps=3)
 
 
-@pytest.mark.parametrize("settings", [TINY, TAIL], ids=["mppi", "tail-best-bang"])
+@pytest.mark.parametrize("settings", [TINY, TAIL, REPLAN], ids=["mppi", "tail-best-bang", "replan-3"])
 def test_the_oracle_beats_trivial_controllers_through_the_benchmark_rollout(settings):
     eps = [_episode("sine"), _episode("chirp")]  # references that move from the start
     scen = [Scenario(f"{e.options['reference']['kind']}-0/nominal", "x", "nominal", e) for e in eps]
@@ -112,6 +119,35 @@ def test_the_oracle_beats_trivial_controllers_through_the_benchmark_rollout(sett
             assert not g["fault"]
             assert g["rmse"] < r["rmse"]
             assert g["itae"] < r["itae"]
+
+
+def test_replanning_every_k_steps_plans_once_per_k_and_restarts_with_the_episode():
+    """replan_steps = 3 over 10 control steps: plans at steps 0, 3, 6, 9 (4 = ceil(10 / 3)); a
+    new episode plans at its first step again."""
+    env = gym.make(ENV, randomize=False)
+    env.reset(seed=0)
+    agent = OracleAgent([env], OracleSettings(samples=4, horizon_steps=6, knot_steps=3, replan_steps=3))
+    obs = np.zeros((1, 1))
+    for _ in range(10):
+        a, _ = agent.predict(obs)
+        env.step(a[0])
+    planner = agent.planners[0]
+    assert planner.plans == 4
+    env.reset(seed=1)
+    agent.predict(obs, episode_start=np.array([True]))
+    assert planner.plans == 5
+
+
+def test_the_rig_base_plans_on_the_rig_tuned_cascade():
+    """base = "cascade_rig": the shadow cascade's gains are the rig-tuned ones, not the v1 ones."""
+    from pneumatic_gym.control.baselines import BASELINES
+
+    env = gym.make(ENV, randomize=False)
+    rig = OracleAgent([env], OracleSettings(samples=4, horizon_steps=6, base="cascade_rig"), env_id=ENV)
+    v1 = OracleAgent([env], OracleSettings(samples=4, horizon_steps=6), env_id=ENV)
+    np.testing.assert_array_equal(rig.planners[0].g, BASELINES["cascade_rig"].gains(ENV).vector())
+    np.testing.assert_array_equal(v1.planners[0].g, BASELINES["cascade"].gains(ENV).vector())
+    assert not np.array_equal(rig.planners[0].g, v1.planners[0].g)
 
 
 def test_the_oracle_result_does_not_depend_on_its_neighbours():
@@ -136,6 +172,7 @@ def test_the_oracle_result_does_not_depend_on_its_neighbours():
         {"update": "mean"},
         {"tail_steps": -1},
         {"bang_steps": (0,)},
+        {"replan_steps": 0},
     ],
 )
 def test_bad_settings_name_the_field(bad):
