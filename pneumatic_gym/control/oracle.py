@@ -14,7 +14,8 @@ that the perturbations cannot find is still on the table.
 It acts through :func:`pneumatic_gym.benchmark.rollout.rollout` like every agent (its
 ``predict`` ignores the observation and reads its env's plant), so its scores are achievable
 closed-loop scores on the same scenarios, not a relaxation. The benchmark's stored frontier is
-made by ``python -m studies.oracle_frontier`` (its command and cost in docs/results.md).
+made by ``pneumatic-gym frontier`` (:mod:`pneumatic_gym.commands.frontier`; each stored file holds
+its commands and cost, docs/results.md the story).
 """
 
 from __future__ import annotations
