@@ -149,8 +149,7 @@ def oracle_label(settings) -> str:
     extra = [f"then {settings.tail_steps} steps of cascade alone"] if settings.tail_steps else []
     extra += [f"bang candidates of {','.join(map(str, settings.bang_steps))} steps"] if settings.bang_steps else []
     extra += ["out of contact the spring's force at the gap costed"] if settings.gap_cost else []
-    replan = getattr(settings, "replan_steps", 1)
-    extra += [f"a new plan every {replan} control steps"] if replan > 1 else []
+    extra += [f"a new plan every {settings.replan_steps} control steps"] if settings.replan_steps > 1 else []
     update = "the best candidate" if settings.update == "best" else "the cost-weighted mean (MPPI)"
     return (
         f"receding-horizon sampling oracle on the true plant, state and reference: {settings.samples} candidates x "

@@ -239,8 +239,9 @@ class OracleAgent:
         self.settings = settings or OracleSettings()
         self.envs = [e.unwrapped for e in envs]
         seeds = range(len(self.envs)) if seeds is None else seeds
+        self._use_base = self.settings.base in CASCADE_BASES
         base = None
-        if self.settings.base in CASCADE_BASES:
+        if self._use_base:
             from .baselines import BASELINES
             from .pid import registered_env_id
 
@@ -264,7 +265,7 @@ class OracleAgent:
             fresh |= np.asarray(episode_start, dtype=bool).reshape(n)
         for p, e, f in zip(self.planners, self.envs, fresh):
             if f:
-                p.reset(self._constants(e) if self.settings.base in CASCADE_BASES else None)
+                p.reset(self._constants(e) if self._use_base else None)
         self._fresh[:] = False
         act = np.stack([p.act(e.plant_view()) for p, e in zip(self.planners, self.envs)]).astype(np.float32)
         return act, None
