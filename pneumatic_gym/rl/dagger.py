@@ -102,15 +102,28 @@ class Collector:
     control step and for every env, the observation, the base's action and the oracle's
     action, and applies the oracle's or the student's in blocks."""
 
-    def __init__(self, envs, base_agent, oracle_agent, student=None, scale: float = 2.0, beta_: float = 1.0,
-                 block: int = 50, seed: int = 0):
+    def __init__(
+        self,
+        envs,
+        base_agent,
+        oracle_agent,
+        student=None,
+        scale: float = 2.0,
+        beta_: float = 1.0,
+        block: int = 50,
+        seed: int = 0,
+    ):
         if student is None and beta_ < 1.0:
             raise ValueError(f"beta = {beta_}: without a student the oracle must drive (beta 1)")
         self.base, self.oracle, self.student = base_agent, oracle_agent, student
         self.scale, self.beta, self.block = float(scale), float(beta_), int(block)
         self.rng = np.random.default_rng(seed)
         self.n = len(envs)
-        self.obs, self.a_base, self.a_oracle, self.applied = [], [], [], []
+        self.obs: list[np.ndarray] = []
+        self.a_base: list[np.ndarray] = []
+        self.a_oracle: list[np.ndarray] = []
+        self.applied: list[np.ndarray] = []
+        self.driver: list[np.ndarray] = []
         self.count = np.zeros(self.n, dtype=np.int64)
         self.by_oracle = np.ones(self.n, dtype=bool)
 
@@ -135,13 +148,15 @@ class Collector:
         self.a_base.append(a_b)
         self.a_oracle.append(a_o)
         self.applied.append(act)
+        self.driver.append(self.by_oracle[:, None].copy())
         return act, None
 
     def samples(self, lengths) -> dict[str, np.ndarray]:
         """The recorded rows of each env's first ``lengths[i]`` steps (an env that faulted
-        stops being stepped; its later rows are dropped), flattened over envs and steps."""
+        stops being stepped; its later rows are dropped), flattened over envs and steps;
+        ``driver[:, 0]``: the oracle drove that step."""
         out = {}
-        for key in ("obs", "a_base", "a_oracle", "applied"):
+        for key in ("obs", "a_base", "a_oracle", "applied", "driver"):
             arr = np.stack(getattr(self, key), axis=1)  # [env, step, dim]
             out[key] = np.concatenate([arr[i, : int(n)] for i, n in enumerate(lengths)])
         return out
@@ -185,11 +200,15 @@ def collect(job: dict) -> dict[str, np.ndarray]:
     episodes = kinds_in_turn(job["seeds"], kw)
     envs = [gym.make(env_id, **ep.env_kwargs) for ep in episodes]
     try:
-        nominal = gym.make(env_id, randomize=False, **({"nominal_params": kw["nominal_params"]} if "nominal_params" in kw else {}))
+        nominal = gym.make(
+            env_id, randomize=False, **({"nominal_params": kw["nominal_params"]} if "nominal_params" in kw else {})
+        )
         base = base_policy(nominal, job["base"], job["gains"])
         nominal.close()
-        oracle = OracleAgent(envs, _oracle_settings(job["oracle"], job["base"], env_id), seeds=job["seeds"], env_id=env_id)
-        student = None if job["student"] is None else load_run(job["student"]).agent.policy
+        oracle = OracleAgent(
+            envs, _oracle_settings(job["oracle"], job["base"], env_id), seeds=job["seeds"], env_id=env_id
+        )
+        student = None if job["student"] is None else _student_network(load_run(job["student"]).agent)
         col = Collector(envs, base, oracle, student, job["scale"], job["beta"], job["block"], seed=job["seeds"][0])
         traces = rollout(col, env_id, episodes, job["n_steps"], envs=envs)
     finally:
@@ -200,11 +219,29 @@ def collect(job: dict) -> dict[str, np.ndarray]:
     return out
 
 
+def _student_network(agent):
+    """The network of a loaded student (a ResidualAgent): the collector adds the base itself."""
+    from .residual import ResidualAgent
+
+    if not isinstance(agent, ResidualAgent):
+        raise TypeError(f"a DAgger student is a residual policy, got {type(agent).__name__}")
+    return agent.policy
+
+
 def fit(data: dict[str, np.ndarray], scale: float, net_arch: list[int], steps: int, batch: int, lr: float, seed: int):
     """Fit the student's network to the labels; returns (actor weights' policy, obs mean,
     obs var, held-out applied-action RMSE). The policy is an SB3 ActorCriticPolicy."""
     import torch
 
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # two threads beside the collectors run 10x slower than one (measured)
+    try:
+        return _fit(torch, data, scale, net_arch, steps, batch, lr, seed)
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _fit(torch, data, scale, net_arch, steps, batch, lr, seed):
     obs = data["obs"].astype(np.float64)
     mean, var = obs.mean(0), obs.var(0) + 1e-8
     x = np.clip((obs - mean) / np.sqrt(var), -10.0, 10.0).astype(np.float32)  # VecNormalize's transform
@@ -225,7 +262,7 @@ def fit(data: dict[str, np.ndarray], scale: float, net_arch: list[int], steps: i
         applied = torch.clamp(ab + scale * torch.clamp(u, -1, 1), -1, 1)
         return torch.mean((applied - ao) ** 2), torch.mean(torch.relu(u.abs() - 1) ** 2)
 
-    for k in range(steps):
+    for _ in range(steps):
         ix = torch.as_tensor(tr[rng.integers(0, len(tr), size=batch)])  # with replacement: O(batch) a step
         mse, excess = loss_of(ix)
         opt.zero_grad()
@@ -245,7 +282,11 @@ def _policy(n_obs: int, net_arch: list[int], lr: float):
     space = gym.spaces.Box(-np.inf, np.inf, (n_obs,), np.float32)
     act = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
     return ActorCriticPolicy(
-        space, act, lambda _: lr, net_arch=dict(pi=list(net_arch), vf=[64, 64]), activation_fn=torch.nn.Tanh,
+        space,
+        act,
+        lambda _: lr,
+        net_arch=dict(pi=list(net_arch), vf=[64, 64]),
+        activation_fn=torch.nn.Tanh,
         log_std_init=-3.0,
     )
 
@@ -266,7 +307,9 @@ def save_student(run: Path, env_id: str, policy, mean, var, cfg: dict, sb3_kwarg
     model = PPO("MlpPolicy", venv, policy_kwargs=sb3_kwargs, seed=0, device="cpu")
     model.policy.load_state_dict(policy.state_dict())
     norm = VecNormalize(venv, norm_obs=True, norm_reward=False, clip_obs=10.0)
-    norm.obs_rms.mean, norm.obs_rms.var, norm.obs_rms.count = mean, var, 1e9
+    rms = norm.obs_rms
+    assert not isinstance(rms, dict)  # a Box observation: one RunningMeanStd
+    rms.mean, rms.var, rms.count = mean, var, 1e9
     norm.training = False
     atomic_save(model, run / "model.zip")
     with atomic_path(run / "vecnormalize.pkl") as tmp:
@@ -281,7 +324,7 @@ def run(args: Args) -> Path:
 
     import torch
 
-    from ..atomic import atomic_write_text
+    from ..atomic import atomic_path, atomic_write_text
     from ..runs import make_run_dir
     from .hpsearch import VALIDATION, episode_scores, validation_seeds
     from .loading import load_run
@@ -305,10 +348,20 @@ def run(args: Args) -> Path:
     residual = freeze_base({"base": args.base, "scale": float(args.scale)}, args.env_id)
     arch = {"net_arch": {"pi": net, "vf": [64, 64]}, "log_std_init": -3.0}
     cfg = {
-        "args": {"algo": "ppo", "env_id": args.env_id, "name": run_dir.name, "seed": args.seed, "trainer": "dagger",
-                 **{k: v for k, v in asdict(args).items() if k not in ("out", "env_id", "seed")}},
-        "hyperparams": {"env_kwargs": kw, "residual": residual, "policy": "MlpPolicy",
-                        "policy_kwargs": {**arch, "activation_fn": "tanh"}},
+        "args": {
+            "algo": "ppo",
+            "env_id": args.env_id,
+            "name": run_dir.name,
+            "seed": args.seed,
+            "trainer": "dagger",
+            **{k: v for k, v in asdict(args).items() if k not in ("out", "env_id", "seed")},
+        },
+        "hyperparams": {
+            "env_kwargs": kw,
+            "residual": residual,
+            "policy": "MlpPolicy",
+            "policy_kwargs": {**arch, "activation_fn": "tanh"},
+        },
         "versions": versions(),
     }
     sb3_kwargs = {**arch, "activation_fn": torch.nn.Tanh}
@@ -318,8 +371,20 @@ def run(args: Args) -> Path:
 
         val_eps = kinds_in_turn(validation_seeds({**VALIDATION, "episodes": args.validation_episodes}), {**kw})
     data: dict[str, list] = {k: [] for k in ("obs", "a_base", "a_oracle")}
-    rows = [["iteration", "beta", "samples", "faults", "collect_s", "fit_s", "heldout_action_rmse", "val_itae",
-             "val_rmse", "val_faults"]]
+    rows: list[list] = [
+        [
+            "iteration",
+            "beta",
+            "samples",
+            "faults",
+            "collect_s",
+            "fit_s",
+            "heldout_action_rmse",
+            "val_itae",
+            "val_rmse",
+            "val_faults",
+        ]
+    ]
     ctx = mp.get_context("spawn")
     with ctx.Pool(args.workers) as pool:
         for it in range(args.iterations):
@@ -327,10 +392,21 @@ def run(args: Args) -> Path:
             b = 1.0 if it == 0 else beta(it, args.beta_decay)
             student = None if it == 0 else str(run_dir)
             jobs = [
-                {"env_id": args.env_id, "env_kwargs": kw, "base": args.base, "gains": residual["gains"],
-                 "oracle": oracle, "student": student, "scale": args.scale, "beta": b,
-                 "block": args.mix_block_steps, "n_steps": args.n_steps, "seeds": chunk}
-                for chunk in (list(c) for c in np.array_split(np.array(seeds), args.workers)) if chunk
+                {
+                    "env_id": args.env_id,
+                    "env_kwargs": kw,
+                    "base": args.base,
+                    "gains": residual["gains"],
+                    "oracle": oracle,
+                    "student": student,
+                    "scale": args.scale,
+                    "beta": b,
+                    "block": args.mix_block_steps,
+                    "n_steps": args.n_steps,
+                    "seeds": chunk,
+                }
+                for chunk in (list(c) for c in np.array_split(np.array(seeds), args.workers))
+                if chunk
             ]
             t0 = time.time()
             parts = pool.map(collect, jobs)
@@ -339,18 +415,35 @@ def run(args: Args) -> Path:
                 for k in data:
                     data[k].append(p[k])
             faults = int(sum(p["faults"].sum() for p in parts))
+            labels = {k: np.concatenate([p[k] for p in parts]) for k in (*data, "applied", "driver")}
+            with atomic_path(run_dir / f"labels-{it}.npz") as tmp:  # kept: refits need no new rollouts
+                with open(tmp, "wb") as fh:
+                    np.savez_compressed(fh, **labels)  # type: ignore[arg-type]
             merged = {k: np.concatenate(v) for k, v in data.items()}
             t0 = time.time()
-            policy, mean, var, held = fit(merged, args.scale, net, args.fit_steps, args.batch_size,
-                                          args.learning_rate, args.seed * 100 + it)
+            policy, mean, var, held = fit(
+                merged, args.scale, net, args.fit_steps, args.batch_size, args.learning_rate, args.seed * 100 + it
+            )
             t_fit = time.time() - t0
             cfg["args"]["iterations_done"] = it + 1
             save_student(run_dir, args.env_id, policy, mean, var, cfg, sb3_kwargs)
             score = {"itae": float("nan"), "rmse": float("nan"), "faults": float("nan")}
             if val_eps:
                 score = episode_scores(load_run(run_dir).agent, args.env_id, val_eps, args.n_steps)
-            rows.append([it, b, len(merged["obs"]), faults, round(t_collect, 1), round(t_fit, 1), f"{held:.4g}",
-                         f"{score['itae']:.6g}", f"{score['rmse']:.6g}", f"{score['faults']:.0f}"])
+            rows.append(
+                [
+                    it,
+                    b,
+                    len(merged["obs"]),
+                    faults,
+                    round(t_collect, 1),
+                    round(t_fit, 1),
+                    f"{held:.4g}",
+                    f"{score['itae']:.6g}",
+                    f"{score['rmse']:.6g}",
+                    f"{score['faults']:.0f}",
+                ]
+            )
             buf = io.StringIO()
             csv.writer(buf).writerows(rows)
             atomic_write_text(run_dir / "dagger.csv", buf.getvalue())
