@@ -325,6 +325,7 @@ def run(args: Args) -> Path:
     import torch
 
     from ..atomic import atomic_path, atomic_write_text
+    from ..provenance import FINGERPRINT_KEY, simulator_fingerprint
     from ..runs import make_run_dir
     from .hpsearch import VALIDATION, episode_scores, validation_seeds
     from .loading import load_run
@@ -363,6 +364,7 @@ def run(args: Args) -> Path:
             "policy_kwargs": {**arch, "activation_fn": "tanh"},
         },
         "versions": versions(),
+        FINGERPRINT_KEY: simulator_fingerprint(),  # evaluate.py warns when the simulator changed since
     }
     sb3_kwargs = {**arch, "activation_fn": torch.nn.Tanh}
     val_eps = []
