@@ -37,6 +37,7 @@ import json
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -348,7 +349,7 @@ def run(args: Args) -> Path:
     run_dir = make_run_dir(args.out)
     residual = freeze_base({"base": args.base, "scale": float(args.scale)}, args.env_id)
     arch = {"net_arch": {"pi": net, "vf": [64, 64]}, "log_std_init": -3.0}
-    cfg = {
+    cfg: dict[str, Any] = {
         "args": {
             "algo": "ppo",
             "env_id": args.env_id,
