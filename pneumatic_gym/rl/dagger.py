@@ -26,7 +26,7 @@ with the student driving more of the time, so it learns to recover from its own 
   reset seeds ``300000 + 10000 seed + k``: disjoint from the training streams, the tuners'
   (0-23), validation's (5000-5047) and the suites'.
 
-    python -m pneumatic_gym.rl.dagger --out runs/dagger_s1 --seed 1 --workers 2
+    python -m pneumatic_gym.rl.dagger runs/dagger_s1 --seed 1 --workers 2
 """
 
 from __future__ import annotations
@@ -44,7 +44,8 @@ import numpy as np
 from pneumatic_gym import cli
 
 SEED_BASE = 300_000
-"""First reset seed of the collection episodes (per training seed: + 10000 seed)."""
+"""First reset seed of the collection episodes (per training seed: + SEED_BLOCK seed)."""
+SEED_BLOCK = 10_000
 
 
 @dataclass
@@ -164,10 +165,13 @@ class Collector:
 
 
 def collection_seeds(seed: int, iteration: int, episodes: int) -> list[int]:
-    """Reset seeds of one iteration's collection episodes."""
-    first = SEED_BASE + 10_000 * seed + iteration * episodes
-    if episodes > 10_000 // max(iteration + 1, 1):
-        raise ValueError(f"episodes = {episodes}: the seed block of one training seed holds 10000 episodes")
+    """Reset seeds of one iteration's collection episodes (a training seed's block holds
+    ``SEED_BLOCK`` episodes, so seeds never share one)."""
+    if (iteration + 1) * episodes > SEED_BLOCK:
+        raise ValueError(
+            f"iterations x episodes = {(iteration + 1) * episodes}: at most {SEED_BLOCK} per training seed"
+        )
+    first = SEED_BASE + SEED_BLOCK * seed + iteration * episodes
     return list(range(first, first + episodes))
 
 
@@ -340,6 +344,8 @@ def run(args: Args) -> Path:
             raise ValueError(f"{name} = {getattr(args, name)}: must be >= 1")
     if not 0 < args.scale <= 2:
         raise ValueError(f"scale = {args.scale}: valid (0, 2] (2 reaches every action)")
+    if args.iterations * args.episodes > SEED_BLOCK:
+        raise ValueError(f"iterations x episodes = {args.iterations * args.episodes}: at most {SEED_BLOCK}")
     if not 0 <= args.beta_decay <= 1:
         raise ValueError(f"beta_decay = {args.beta_decay}: valid [0, 1]")
     kw, oracle = json.loads(args.env_kwargs), json.loads(args.oracle)

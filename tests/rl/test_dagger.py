@@ -144,6 +144,7 @@ def test_a_tiny_run_writes_a_residual_policy_folder_that_loads(tmp_path):
         ("iterations", 0, "iterations"),
         ("beta_decay", 1.5, "beta_decay"),
         ("oracle", '{"samples": 1}', "samples"),
+        ("episodes", 5000, "iterations x episodes"),
     ],
 )
 def test_bad_arguments_are_refused_by_name_before_the_folder_exists(tmp_path, field, value, match):
