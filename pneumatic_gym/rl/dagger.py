@@ -88,6 +88,18 @@ class Args:
     """validation episodes scored after each fit (reset seeds 5000-...; 0: none)"""
 
 
+SMOKE = {
+    "iterations": 1,
+    "episodes": 2,
+    "n_steps": 30,
+    "fit_steps": 20,
+    "batch_size": 32,
+    "validation_episodes": 0,
+    "oracle": '{"samples": 4, "horizon_steps": 5, "knot_steps": 5}',
+}
+"""A run of seconds (tests and a first try): every stage, no useful student."""
+
+
 def beta(iteration: int, decay: float) -> float:
     """Probability that the oracle drives a block in ``iteration`` (1 at iteration 0)."""
     return float(decay**iteration)

@@ -113,16 +113,7 @@ def test_a_tiny_run_writes_a_residual_policy_folder_that_loads(tmp_path):
     from pneumatic_gym.rl.loading import load_run
 
     out = tmp_path / "dg"
-    args = dagger.Args(
-        out=str(out),
-        iterations=2,
-        episodes=2,
-        n_steps=40,
-        fit_steps=20,
-        batch_size=64,
-        validation_episodes=2,
-        oracle='{"samples": 4, "horizon_steps": 5, "knot_steps": 5}',
-    )
+    args = dagger.Args(out=str(out), **{**dagger.SMOKE, "iterations": 2, "n_steps": 40, "validation_episodes": 2})
     dagger.run(args)
     rows = (out / "dagger.csv").read_text().splitlines()
     assert rows[0].startswith("iteration,beta,samples") and len(rows) == 3

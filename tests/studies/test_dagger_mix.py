@@ -13,18 +13,7 @@ from studies import dagger_mix
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("dm") / "dg"
-    dagger.run(
-        dagger.Args(
-            out=str(out),
-            iterations=1,
-            episodes=2,
-            n_steps=30,
-            fit_steps=20,
-            batch_size=32,
-            validation_episodes=0,
-            oracle='{"samples": 4, "horizon_steps": 5, "knot_steps": 5}',
-        )
-    )
+    dagger.run(dagger.Args(out=str(out), **dagger.SMOKE))
     return out
 
 
