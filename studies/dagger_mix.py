@@ -7,7 +7,7 @@ near the reference and the trained scale beyond ``gate`` (the residual config's 
 ``gate_scale``, pneumatic_gym/rl/residual.py), and with ``--apply`` writes a copy of the run
 folder whose config runs the chosen mix.
 
-    python -m studies.dagger_mix runs/dagger_s1 --gates-mm 1,3,10,20,30,50 --scales 0,0.15,0.3,0.5,1
+    python -m studies.dagger_mix runs/dagger_s1 --gates 1,3,10,20,30,50 --scales 0,0.15,0.3,0.5,1
     python -m studies.dagger_mix runs/dagger_s2 --apply 30,0.5 --out runs/dagger_s2_mix
 """
 
@@ -19,6 +19,7 @@ from pathlib import Path
 
 from pneumatic_gym import cli
 from pneumatic_gym.benchmark.rollout import kinds_in_turn
+from pneumatic_gym.envs import task_of
 from pneumatic_gym.rl.hpsearch import VALIDATION, episode_scores, validation_seeds
 from pneumatic_gym.rl.loading import load_run
 from pneumatic_gym.rl.residual import ResidualAgent
@@ -31,12 +32,12 @@ class Args:
 
     run: str = field(default="", metadata=cli.POSITIONAL)
     """the DAgger run folder (pneumatic_gym/rl/dagger.py)"""
-    gates_mm: str = ""
-    """comma-separated gates [mm] to score (each with every --scales)"""
+    gates: str = ""
+    """comma-separated gates in the task's unit, mm (position) or N (force), each with every --scales"""
     scales: str = "0.5"
     """comma-separated residual scales inside the gate"""
     apply: str = ""
-    """gate_mm,scale: write --out, a copy of the run whose config runs this mix"""
+    """gate,scale (gate in mm or N): write --out, a copy of the run whose config runs this mix"""
     out: str = ""
     """the copy's folder (must not exist)"""
 
@@ -50,17 +51,25 @@ def mixed(cfg: dict, gate_m: float, scale: float) -> dict:
     return {**cfg, "hyperparams": {**cfg["hyperparams"], "residual": res}}
 
 
+def _unit(env_id: str) -> tuple[float, str]:
+    """(SI per shown unit, its name): mm for the position task, N for the force task."""
+    return (1.0, "N") if task_of(env_id) == "force" else (1e-3, "mm")
+
+
 def scan(args: Args) -> list[dict]:
     cfg = read_config(Path(args.run))
     env_id = cfg["args"]["env_id"]
     kw = {**(cfg["hyperparams"].get("env_kwargs") or {}), "randomize": True}
     episodes = kinds_in_turn(validation_seeds(VALIDATION), kw)
     trained = float(cfg["args"]["scale"])
+    si, unit = _unit(env_id)
     mixes = [(None, trained)] + [
-        (float(g) * 1e-3, float(s)) for g in args.gates_mm.split(",") if g.strip() for s in args.scales.split(",")
+        (float(g) * si, float(s)) for g in args.gates.split(",") if g.strip() for s in args.scales.split(",")
     ]
     out = []
-    print("| gate [mm] | scale inside | val ITAE [mm s²] | val RMSE [mm] | faults |\n|---|---|---|---|---|")
+    print(
+        f"| gate [{unit}] | scale inside | val ITAE [{unit} s²] | val RMSE [{unit}] | faults |\n|---|---|---|---|---|"
+    )
     for gate, scale in mixes:
         agent = load_run(args.run).agent
         if not isinstance(agent, ResidualAgent):
@@ -68,27 +77,27 @@ def scan(args: Args) -> list[dict]:
         agent = ResidualAgent(agent.base, agent.policy, scale, None if gate is None else (gate, trained))
         s = episode_scores(agent, env_id, episodes, int(cfg["args"].get("n_steps", 2000)))
         out.append({"gate_m": gate, "scale": scale, **s})
-        shown = "none" if gate is None else f"{gate * 1e3:g}"
-        print(
-            f"| {shown} | {scale:g} | {s['itae'] * 1e3:.3g} | {s['rmse'] * 1e3:.3g} | {s['faults']:.0f} |", flush=True
-        )
+        shown = "none" if gate is None else f"{gate / si:g}"
+        print(f"| {shown} | {scale:g} | {s['itae'] / si:.3g} | {s['rmse'] / si:.3g} | {s['faults']:.0f} |", flush=True)
     return out
 
 
 def apply(args: Args) -> Path:
-    gate_mm, scale = (float(v) for v in args.apply.split(","))
+    gate, scale = (float(v) for v in args.apply.split(","))
     if not args.out:
         raise ValueError("out: give the folder of the copy")
     dst = Path(args.out)
     if dst.exists():
         raise FileExistsError(f"{dst} exists; choose another --out")
     src = Path(args.run)
-    cfg = mixed(read_config(src), gate_mm * 1e-3, scale)
+    cfg = read_config(src)
+    si, unit = _unit(cfg["args"]["env_id"])
+    cfg = mixed(cfg, gate * si, scale)
     tmp = dst.with_name(f".tmp-{dst.name}")
     shutil.copytree(src, tmp, ignore=shutil.ignore_patterns("labels-*.npz"))  # the labels stay with the run
     write_config(tmp, cfg)
     tmp.rename(dst)
-    print(f"wrote {dst}: residual scale {scale:g} within {gate_mm:g} mm, {cfg['args']['scale']:g} beyond")
+    print(f"wrote {dst}: residual scale {scale:g} within {gate:g} {unit}, {cfg['args']['scale']:g} beyond")
     return dst
 
 

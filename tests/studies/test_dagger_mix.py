@@ -54,3 +54,11 @@ def test_limiting_mixes_are_the_base_and_the_trained_policy(run, tmp_path):
         want.append(a[0])
         obs, *_ = env.step(a[0])
     np.testing.assert_allclose(_actions(base_only), np.array(want), atol=1e-6)
+
+
+def test_force_gates_are_in_newtons(tmp_path):
+    out = tmp_path / "dgf"
+    dagger.run(dagger.Args(out=str(out), env_id="ServoPneumaticForce-v0", **dagger.SMOKE))
+    dst = dagger_mix.apply(dagger_mix.Args(run=str(out), apply="0.5,0.3", out=str(tmp_path / "mixf")))
+    agent = load_run(dst).agent
+    assert agent.scale == 0.3 and agent.gate == (0.5, 2.0)  # 0.5 N, not 0.5 mm
