@@ -43,6 +43,8 @@ import numpy as np
 
 from pneumatic_gym import cli
 
+from .residual import combine
+
 SEED_BASE = 300_000
 """First reset seed of the collection episodes (per training seed: + SEED_BLOCK seed)."""
 SEED_BLOCK = 10_000
@@ -142,8 +144,6 @@ class Collector:
         self.by_oracle = np.ones(self.n, dtype=bool)
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        from .residual import combine
-
         obs = np.asarray(observation, dtype=np.float32).reshape(self.n, -1)
         start = np.ones(self.n, bool) if episode_start is None else np.asarray(episode_start, bool).reshape(self.n)
         self.count[start] = 0
@@ -210,18 +210,14 @@ def collect(job: dict) -> dict[str, np.ndarray]:
     from pneumatic_gym.control.oracle import OracleAgent
 
     from .loading import load_run
-    from .residual import base_policy
+    from .residual import nominal_base
 
     torch.set_num_threads(1)
     env_id, kw = job["env_id"], job["env_kwargs"]
     episodes = kinds_in_turn(job["seeds"], kw)
     envs = [gym.make(env_id, **ep.env_kwargs) for ep in episodes]
     try:
-        nominal = gym.make(
-            env_id, randomize=False, **({"nominal_params": kw["nominal_params"]} if "nominal_params" in kw else {})
-        )
-        base = base_policy(nominal, job["base"], job["gains"])
-        nominal.close()
+        base = nominal_base(env_id, job["base"], job["gains"], kw.get("nominal_params"))
         oracle = OracleAgent(
             envs, _oracle_settings(job["oracle"], job["base"], env_id), seeds=job["seeds"], env_id=env_id
         )

@@ -41,14 +41,19 @@ def wrap_residual(policy, residual: dict, env_id: str, nominal=None) -> Residual
     config section (``base``, frozen ``gains``, ``scale``), as evaluate.py runs it; the baseline
     is built for the nominal plant ``nominal`` (ActuatorParams or its dict; None: the paper
     preset), as training builds it from the training envs' nominal."""
+    return ResidualAgent(nominal_base(env_id, residual["base"], residual["gains"], nominal), policy, *mix_of(residual))
+
+
+def nominal_base(env_id: str, base: str, gains: dict, nominal=None):
+    """The baseline ``base`` with ``gains`` built for the nominal plant ``nominal`` (a preset
+    name, ActuatorParams or its dict; None: the paper preset), as a residual runs on it."""
     import gymnasium as gym
 
     env = gym.make(env_id, randomize=False, **({} if nominal is None else {"nominal_params": nominal}))
     try:
-        base = base_policy(env, residual["base"], residual["gains"])
+        return base_policy(env, base, gains)
     finally:
         env.close()
-    return ResidualAgent(base, policy, *mix_of(residual))
 
 
 def mix_of(residual: dict) -> tuple[float, tuple[float, float] | None, int]:
