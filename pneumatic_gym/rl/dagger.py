@@ -27,6 +27,7 @@ with the student driving more of the time, so it learns to recover from its own 
   (0-23), validation's (5000-5047) and the suites'.
 
     python -m pneumatic_gym.rl.dagger runs/dagger_s1 --seed 1 --workers 2
+    python -m pneumatic_gym.rl.dagger runs/dagger_s1_it6 --seed 1 --workers 2 --iterations 6 --resume runs/dagger_s1
 """
 
 from __future__ import annotations
@@ -88,6 +89,9 @@ class Args:
     """collection processes (episodes are split among them)"""
     validation_episodes: int = 48
     """validation episodes scored after each fit (reset seeds 5000-...; 0: none)"""
+    resume: str = ""
+    """a DAgger run folder to continue (same settings, fewer iterations done): its labels and rows are copied, its
+    last student drives the next collection; the new folder then holds what an uninterrupted run would"""
 
 
 SMOKE = {
@@ -331,13 +335,63 @@ def save_student(run: Path, env_id: str, policy, mean, var, cfg: dict, sb3_kwarg
     write_config(run, cfg)
 
 
+RESUME_SAME = (
+    "env_id", "seed", "env_kwargs", "base", "scale", "episodes", "n_steps", "beta_decay", "mix_block_steps",
+    "oracle", "net_arch", "fit_steps", "batch_size", "learning_rate", "workers",
+)  # fmt: skip
+"""Settings a resumed run must share with its source (workers too: it splits the episodes, and each
+share's first seed seeds its mixing draws)."""
+
+
+def resume_point(args: Args) -> tuple[int, list[Path], list[list[str]]]:
+    """(iterations done, their label files, their dagger.csv rows) of ``args.resume``; (0, [], [])
+    without one. Refuses, by name, a source that is not a DAgger run of the same settings."""
+    if not args.resume:
+        return 0, [], []
+    from .training import read_config
+
+    src = Path(args.resume)
+    cfg = read_config(src)
+    if cfg["args"].get("trainer") != "dagger":
+        raise ValueError(f"resume: {src} is not a DAgger run (trainer {cfg['args'].get('trainer')!r})")
+    mine = {**asdict(args), "env_id": args.env_id, "seed": args.seed}
+    for key in RESUME_SAME:
+        if cfg["args"].get(key) != mine[key]:
+            raise ValueError(f"resume: {key} = {mine[key]!r} here but {cfg['args'].get(key)!r} in {src}")
+    from ..provenance import FINGERPRINT_KEY, simulator_fingerprint
+
+    if cfg.get(FINGERPRINT_KEY, simulator_fingerprint()) != simulator_fingerprint():
+        raise ValueError(
+            f"resume: {src} was collected on simulator {cfg[FINGERPRINT_KEY]}, this is {simulator_fingerprint()}"
+        )
+    done = int(cfg["args"].get("iterations_done", 0))
+    if not 1 <= done < args.iterations:
+        raise ValueError(f"resume: {src} has {done} iterations done; iterations = {args.iterations} must exceed it")
+    files = [src / f"labels-{it}.npz" for it in range(done)]
+    missing = [f.name for f in files if not f.exists()]
+    if missing:
+        raise FileNotFoundError(f"resume: {src} lacks {', '.join(missing)} (runs before labels were kept)")
+    rows = list(csv.reader(io.StringIO((src / "dagger.csv").read_text())))[1:]
+    if len(rows) != done:
+        raise ValueError(f"resume: {src}/dagger.csv has {len(rows)} rows for {done} iterations done")
+    return done, files, rows
+
+
+def _save_labels(path: Path, labels: dict[str, np.ndarray]) -> None:
+    from ..atomic import atomic_path
+
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez_compressed(fh, **labels)  # type: ignore[arg-type]
+
+
 def run(args: Args) -> Path:
     """The whole DAgger run into a new folder ``args.out``; returns it."""
     import multiprocessing as mp
 
     import torch
 
-    from ..atomic import atomic_path, atomic_write_text
+    from ..atomic import atomic_write_text
     from ..provenance import FINGERPRINT_KEY, simulator_fingerprint
     from ..runs import make_run_dir
     from .hpsearch import VALIDATION, episode_scores, validation_seeds
@@ -358,6 +412,7 @@ def run(args: Args) -> Path:
         raise ValueError(f"beta_decay = {args.beta_decay}: valid [0, 1]")
     kw, oracle = json.loads(args.env_kwargs), json.loads(args.oracle)
     _oracle_settings(oracle, args.base, args.env_id)  # bad settings fail before the folder exists
+    done, label_files, done_rows = resume_point(args)
     net = [int(v) for v in args.net_arch.split(",") if v.strip()]
     torch.set_num_threads(1)
     run_dir = make_run_dir(args.out)
@@ -402,12 +457,19 @@ def run(args: Args) -> Path:
             "val_faults",
         ]
     ]
+    for it, path in enumerate(label_files):  # a resumed run: the source's iterations, as they were
+        with np.load(path) as z:
+            labels = {k: z[k] for k in z.files}
+        for k in data:
+            data[k].append(labels[k])
+        _save_labels(run_dir / path.name, labels)
+        rows.append(done_rows[it])
     ctx = mp.get_context("spawn")
     with ctx.Pool(args.workers) as pool:
-        for it in range(args.iterations):
+        for it in range(done, args.iterations):
             seeds = collection_seeds(args.seed, it, args.episodes)
             b = 1.0 if it == 0 else beta(it, args.beta_decay)
-            student = None if it == 0 else str(run_dir)
+            student = None if it == 0 else str(run_dir if it > done else args.resume)
             jobs = [
                 {
                     "env_id": args.env_id,
@@ -433,9 +495,7 @@ def run(args: Args) -> Path:
                     data[k].append(p[k])
             faults = int(sum(p["faults"].sum() for p in parts))
             labels = {k: np.concatenate([p[k] for p in parts]) for k in (*data, "applied", "driver")}
-            with atomic_path(run_dir / f"labels-{it}.npz") as tmp:  # kept: refits need no new rollouts
-                with open(tmp, "wb") as fh:
-                    np.savez_compressed(fh, **labels)  # type: ignore[arg-type]
+            _save_labels(run_dir / f"labels-{it}.npz", labels)  # kept: refits and resumes need no new rollouts
             merged = {k: np.concatenate(v) for k, v in data.items()}
             t0 = time.time()
             policy, mean, var, held = fit(

@@ -143,3 +143,34 @@ def test_bad_arguments_are_refused_by_name_before_the_folder_exists(tmp_path, fi
     with pytest.raises(ValueError, match=match):
         dagger.run(dagger.Args(out=str(out), **{field: value}))
     assert not out.exists()
+
+
+def test_a_resumed_run_equals_the_uninterrupted_one(tmp_path):
+    smoke = {**dagger.SMOKE, "n_steps": 40}
+    whole, first, resumed = tmp_path / "whole", tmp_path / "first", tmp_path / "resumed"
+    dagger.run(dagger.Args(out=str(whole), **{**smoke, "iterations": 3}))
+    dagger.run(dagger.Args(out=str(first), **{**smoke, "iterations": 2}))
+    dagger.run(dagger.Args(out=str(resumed), **{**smoke, "iterations": 3, "resume": str(first)}))
+    for it in range(3):  # the source's labels copied, the new iteration collected by the source's student
+        with np.load(whole / f"labels-{it}.npz") as a, np.load(resumed / f"labels-{it}.npz") as b:
+            assert a.files == b.files
+            for k in a.files:
+                np.testing.assert_array_equal(a[k], b[k])
+    cut = [0, 1, 2, 3, 6]  # iteration, beta, samples, faults, held-out RMSE (not the timings)
+    rows = [
+        [[r.split(",")[i] for i in cut] for r in (p / "dagger.csv").read_text().splitlines()] for p in (whole, resumed)
+    ]
+    assert rows[0] == rows[1] and len(rows[0]) == 4
+
+
+@pytest.mark.parametrize(
+    ("change", "match"),
+    [({"iterations": 2}, "must exceed"), ({"scale": 1.0}, "scale"), ({"seed": 2}, "seed"), ({"workers": 2}, "workers")],
+)
+def test_resume_refuses_a_source_of_other_settings_by_name(tmp_path, change, match):
+    src = tmp_path / "src"
+    dagger.run(dagger.Args(out=str(src), **{**dagger.SMOKE, "iterations": 2}))
+    out = tmp_path / "out"
+    with pytest.raises(ValueError, match=match):
+        dagger.run(dagger.Args(out=str(out), **{**dagger.SMOKE, "iterations": 3, "resume": str(src), **change}))
+    assert not out.exists()
