@@ -35,6 +35,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import shutil
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -354,16 +355,15 @@ def resume_point(args: Args) -> tuple[int, list[Path], list[list[str]]]:
     cfg = read_config(src)
     if cfg["args"].get("trainer") != "dagger":
         raise ValueError(f"resume: {src} is not a DAgger run (trainer {cfg['args'].get('trainer')!r})")
-    mine = {**asdict(args), "env_id": args.env_id, "seed": args.seed}
+    mine = asdict(args)
     for key in RESUME_SAME:
         if cfg["args"].get(key) != mine[key]:
             raise ValueError(f"resume: {key} = {mine[key]!r} here but {cfg['args'].get(key)!r} in {src}")
     from ..provenance import FINGERPRINT_KEY, simulator_fingerprint
 
-    if cfg.get(FINGERPRINT_KEY, simulator_fingerprint()) != simulator_fingerprint():
-        raise ValueError(
-            f"resume: {src} was collected on simulator {cfg[FINGERPRINT_KEY]}, this is {simulator_fingerprint()}"
-        )
+    here = simulator_fingerprint()
+    if cfg.get(FINGERPRINT_KEY, here) != here:
+        raise ValueError(f"resume: {src} was collected on simulator {cfg[FINGERPRINT_KEY]}, this is {here}")
     done = int(cfg["args"].get("iterations_done", 0))
     if not 1 <= done < args.iterations:
         raise ValueError(f"resume: {src} has {done} iterations done; iterations = {args.iterations} must exceed it")
@@ -391,7 +391,7 @@ def run(args: Args) -> Path:
 
     import torch
 
-    from ..atomic import atomic_write_text
+    from ..atomic import atomic_path, atomic_write_text
     from ..provenance import FINGERPRINT_KEY, simulator_fingerprint
     from ..runs import make_run_dir
     from .hpsearch import VALIDATION, episode_scores, validation_seeds
@@ -406,8 +406,7 @@ def run(args: Args) -> Path:
             raise ValueError(f"{name} = {getattr(args, name)}: must be >= 1")
     if not 0 < args.scale <= 2:
         raise ValueError(f"scale = {args.scale}: valid (0, 2] (2 reaches every action)")
-    if args.iterations * args.episodes > SEED_BLOCK:
-        raise ValueError(f"iterations x episodes = {args.iterations * args.episodes}: at most {SEED_BLOCK}")
+    collection_seeds(args.seed, args.iterations - 1, args.episodes)  # the seed block holds every iteration
     if not 0 <= args.beta_decay <= 1:
         raise ValueError(f"beta_decay = {args.beta_decay}: valid [0, 1]")
     kw, oracle = json.loads(args.env_kwargs), json.loads(args.oracle)
@@ -459,10 +458,10 @@ def run(args: Args) -> Path:
     ]
     for it, path in enumerate(label_files):  # a resumed run: the source's iterations, as they were
         with np.load(path) as z:
-            labels = {k: z[k] for k in z.files}
-        for k in data:
-            data[k].append(labels[k])
-        _save_labels(run_dir / path.name, labels)
+            for k in data:
+                data[k].append(z[k])
+        with atomic_path(run_dir / path.name) as tmp:
+            shutil.copyfile(path, tmp)  # the file as it is, not recompressed
         rows.append(done_rows[it])
     ctx = mp.get_context("spawn")
     with ctx.Pool(args.workers) as pool:

@@ -17,8 +17,7 @@ def run(tmp_path_factory):
     return out
 
 
-def _actions(folder, n=25):
-    agent = load_run(folder).agent
+def _actions(agent, n=25):
     env = gym.make("ServoPneumatic-v0")
     obs, _ = env.reset(seed=4, options={"reference": {"kind": "step"}})
     acts = []
@@ -41,19 +40,12 @@ def test_apply_writes_a_copy_that_runs_the_mix_without_the_labels(run, tmp_path)
 def test_limiting_mixes_are_the_base_and_the_trained_policy(run, tmp_path):
     from pneumatic_gym.control.baselines import load_baseline
 
-    trained = _actions(run)
+    trained = _actions(load_run(run).agent)
     same = dagger_mix.apply(dagger_mix.Args(run=str(run), apply="1e9,2", out=str(tmp_path / "same")))
-    np.testing.assert_array_equal(_actions(same), trained)  # the trained scale everywhere
+    np.testing.assert_array_equal(_actions(load_run(same).agent), trained)  # the trained scale everywhere
     base_only = dagger_mix.apply(dagger_mix.Args(run=str(run), apply="1e9,0", out=str(tmp_path / "base")))
     cascade = load_baseline("cascade", "ServoPneumatic-v0").agent
-    env = gym.make("ServoPneumatic-v0")
-    obs, _ = env.reset(seed=4, options={"reference": {"kind": "step"}})
-    want = []
-    for k in range(25):
-        a, _ = cascade.predict(obs[None], episode_start=np.array([k == 0]))
-        want.append(a[0])
-        obs, *_ = env.step(a[0])
-    np.testing.assert_allclose(_actions(base_only), np.array(want), atol=1e-6)
+    np.testing.assert_allclose(_actions(load_run(base_only).agent), _actions(cascade), atol=1e-6)
 
 
 def test_force_gates_are_in_newtons(tmp_path):
